@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.22)
+project(softwalk VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default: the controller's timing figures only mean something optimised.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SOFTWALK_BUILD_TESTS "Build the gtest suite" ON)
+option(SOFTWALK_BUILD_BENCHMARKS "Build softwalk-bench (Google Benchmark)" ON)
+option(SOFTWALK_WERROR "Treat warnings as errors" OFF)
+
+# Warnings for our own targets only (third-party headers are included as SYSTEM).
+add_library(softwalk_warnings INTERFACE)
+target_compile_options(softwalk_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
+  -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference
+  $<$<BOOL:${SOFTWALK_WERROR}>:-Werror>)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(urdfdom REQUIRED)          # ships no version file
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(mujoco REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_package(Java 11 REQUIRED COMPONENTS Development)
+include(UseJava)
+
+# Where the build finds the repository's data (robots, scenarios) by default.
+set(SOFTWALK_SOURCE_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
+
+add_subdirectory(lcmtypes)
+add_subdirectory(hal)
+add_subdirectory(core)
+add_subdirectory(sim)
+add_subdirectory(tools)
+
+if(SOFTWALK_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(test)
+endif()

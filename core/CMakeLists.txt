@@ -1,0 +1,16 @@
+# softwalk_core: the controller. C++ and Eigen in the tick; urdfdom only to build the
+# kinematic model at init. No MuJoCo, no LCM, no sockets.
+file(GLOB SOFTWALK_CORE_SOURCES CONFIGURE_DEPENDS src/*.cpp)
+add_library(softwalk_core STATIC ${SOFTWALK_CORE_SOURCES})
+add_library(softwalk::core ALIAS softwalk_core)
+target_include_directories(softwalk_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(softwalk_core
+  PUBLIC Eigen3::Eigen softwalk::hal_api
+  PRIVATE urdfdom::urdfdom_model softwalk_warnings)
+
+# softwalk_config: YAML configuration, loaded and validated once at init.
+file(GLOB SOFTWALK_CONFIG_SOURCES CONFIGURE_DEPENDS src/config/*.cpp)
+add_library(softwalk_config STATIC ${SOFTWALK_CONFIG_SOURCES})
+add_library(softwalk::config ALIAS softwalk_config)
+target_link_libraries(softwalk_config PUBLIC softwalk_core PRIVATE yaml-cpp softwalk_warnings)

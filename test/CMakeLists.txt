@@ -1,0 +1,49 @@
+include(GoogleTest)
+
+# Pure controller tests: no simulator.
+file(GLOB SOFTWALK_CORE_TESTS CONFIGURE_DEPENDS core/*.cpp)
+add_executable(softwalk_core_tests ${SOFTWALK_CORE_TESTS})
+target_link_libraries(softwalk_core_tests PRIVATE softwalk_core softwalk_config
+  GTest::gtest_main softwalk_warnings)
+target_compile_definitions(softwalk_core_tests PRIVATE
+  SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
+  SOFTWALK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(softwalk_core_tests DISCOVERY_TIMEOUT 60)
+
+# Tests against MuJoCo: kinematics cross-checks, the MuJoCo HAL, simulation runs.
+file(GLOB SOFTWALK_SIM_TESTS CONFIGURE_DEPENDS sim/*.cpp)
+if(SOFTWALK_SIM_TESTS)
+  add_executable(softwalk_sim_tests ${SOFTWALK_SIM_TESTS})
+  target_link_libraries(softwalk_sim_tests PRIVATE softwalk_core softwalk_config
+    mujoco::mujoco GTest::gtest_main softwalk_warnings)
+  foreach(lib softwalk_sim softwalk_hal_mujoco)
+    if(TARGET ${lib})
+      target_link_libraries(softwalk_sim_tests PRIVATE ${lib})
+    endif()
+  endforeach()
+  target_compile_definitions(softwalk_sim_tests PRIVATE
+    SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
+    SOFTWALK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  gtest_discover_tests(softwalk_sim_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# Heap-allocation counting replaces the global operator new and malloc: its own binary.
+file(GLOB SOFTWALK_ALLOC_TESTS CONFIGURE_DEPENDS alloc/*.cpp)
+if(SOFTWALK_ALLOC_TESTS)
+  add_executable(softwalk_alloc_tests ${SOFTWALK_ALLOC_TESTS})
+  target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_core softwalk_config
+    GTest::gtest_main softwalk_warnings)
+  target_compile_definitions(softwalk_alloc_tests PRIVATE
+    SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+  gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# Command-line behaviour of the executables (exit codes, messages).
+file(GLOB SOFTWALK_CLI_TESTS CONFIGURE_DEPENDS cli/*.sh)
+if(NOT TARGET softwalk-sim)
+  set(SOFTWALK_CLI_TESTS)
+endif()
+foreach(t ${SOFTWALK_CLI_TESTS})
+  get_filename_component(name ${t} NAME_WE)
+  add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:softwalk-sim> ${SOFTWALK_SOURCE_CONFIG_DIR})
+endforeach()

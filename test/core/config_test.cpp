@@ -1,0 +1,156 @@
+// Configuration loading: the real files load, and each kind of bad input is rejected with
+// one line that names the file, the key and what was expected.
+#include "softwalk/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+
+namespace softwalk {
+namespace {
+
+const std::string kConfigDir = SOFTWALK_CONFIG_DIR;
+const std::string kRobotYaml = kConfigDir + "/robots/hrp4/robot.yaml";
+
+class ConfigFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char tmpl[] = "/tmp/softwalk_config_test_XXXXXX";
+    ASSERT_NE(::mkdtemp(tmpl), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    for (const auto& f : files_) std::remove(f.c_str());
+    ::rmdir(dir_.c_str());
+  }
+  std::string write(const std::string& name, const std::string& text) {
+    const std::string path = dir_ + "/" + name;
+    std::ofstream(path) << text;
+    files_.push_back(path);
+    return path;
+  }
+  // A valid scenario with `extra` appended (or `timing_block` replaced).
+  std::string scenario(const std::string& body) {
+    return write("scenario.yaml", "name: test\nrobot: " + kRobotYaml + "\n" + body);
+  }
+  std::string dir_;
+  std::vector<std::string> files_;
+};
+
+std::string errorOf(const std::string& path) {
+  try {
+    loadScenario(path);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+TEST(Config, RepositoryFilesLoad) {
+  const Scenario s = loadScenario(kConfigDir + "/scenarios/standing.yaml");
+  EXPECT_EQ(s.name, "standing");
+  EXPECT_DOUBLE_EQ(s.duration_s, 10.0);
+  EXPECT_DOUBLE_EQ(s.timing.control_period_s, 0.005);
+  EXPECT_EQ(s.robot.leg_joints[index(Side::Left)].size(), 6u);
+  EXPECT_EQ(s.robot.leg_joints[index(Side::Right)].size(), 6u);
+  EXPECT_FALSE(s.robot.half_sitting.empty());
+  EXPECT_GT(s.robot.sole.half_length_m, s.robot.sole.half_width_m);
+}
+
+TEST_F(ConfigFiles, MissingFileNamesThePath) {
+  const std::string msg = errorOf(dir_ + "/nope.yaml");
+  EXPECT_TRUE(contains(msg, dir_ + "/nope.yaml")) << msg;
+  EXPECT_TRUE(contains(msg, "no such file")) << msg;
+}
+
+TEST_F(ConfigFiles, MalformedYamlNamesFileAndLine) {
+  const std::string path = write("bad.yaml", "name: test\nduration_s: [1, 2\n");
+  const std::string msg = errorOf(path);
+  EXPECT_TRUE(contains(msg, path)) << msg;
+  EXPECT_TRUE(contains(msg, "malformed YAML")) << msg;
+}
+
+TEST_F(ConfigFiles, UnknownKeyIsRejected) {
+  const std::string path = scenario("duration_s: 1\ntiming:\n  control_period: 0.005\n");
+  const std::string msg = errorOf(path);
+  EXPECT_TRUE(contains(msg, path + ":4")) << msg;
+  EXPECT_TRUE(contains(msg, "timing.control_period: unknown key")) << msg;
+  EXPECT_TRUE(contains(msg, "control_period_s")) << msg;  // says what was expected
+}
+
+TEST_F(ConfigFiles, WrongTypeIsRejected) {
+  const std::string msg = errorOf(scenario("duration_s: ten\n"));
+  EXPECT_TRUE(contains(msg, "duration_s: expected a number")) << msg;
+  EXPECT_TRUE(contains(msg, "\"ten\"")) << msg;
+}
+
+TEST_F(ConfigFiles, OutOfRangeIsRejected) {
+  const std::string msg = errorOf(scenario("duration_s: -1\n"));
+  EXPECT_TRUE(contains(msg, "duration_s: expected a number in [0, 3600]")) << msg;
+}
+
+TEST_F(ConfigFiles, MissingRequiredKeyIsRejected) {
+  const std::string msg = errorOf(scenario("timing: {control_period_s: 0.005}\n"));
+  EXPECT_TRUE(contains(msg, "duration_s: missing required key")) << msg;
+}
+
+TEST_F(ConfigFiles, ControlPeriodMustBeAMultipleOfThePhysicsStep) {
+  const std::string msg =
+      errorOf(scenario("duration_s: 1\ntiming: {control_period_s: 0.005, physics_step_s: 0.002}\n"));
+  EXPECT_TRUE(contains(msg, "timing.control_period_s: expected an integer multiple")) << msg;
+}
+
+TEST_F(ConfigFiles, UnknownChoiceListsTheChoices) {
+  const std::string msg = errorOf(scenario("duration_s: 1\nterrain: {kind: lava}\n"));
+  EXPECT_TRUE(contains(msg, "terrain.kind: expected one of flat")) << msg;
+  EXPECT_TRUE(contains(msg, "\"lava\"")) << msg;
+}
+
+TEST_F(ConfigFiles, MissingRobotFileIsRejected) {
+  const std::string path = write("s.yaml", "name: t\nrobot: missing/robot.yaml\nduration_s: 1\n");
+  const std::string msg = errorOf(path);
+  EXPECT_TRUE(contains(msg, "robot: expected an existing robot YAML")) << msg;
+}
+
+TEST_F(ConfigFiles, RobotYamlErrorsNameTheRobotFile) {
+  // A robot YAML with a leg of five joints: the error names that file and key.
+  const std::string urdf = kConfigDir + "/robots/hrp4/hrp4.urdf";
+  const std::string robot = write("robot.yaml",
+      "name: r\nurdf: " + urdf + "\nbase_link: body\n"
+      "frames: {left_sole: a, right_sole: b, left_ft_sensor: c, right_ft_sensor: d, imu: e, torso: f}\n"
+      "leg_joints: {left: [A, B, C, D, E], right: [A, B, C, D, E, F]}\n"
+      "sole: {half_length_m: 0.1, half_width_m: 0.05, friction: 0.7}\n");
+  try {
+    loadRobotDescription(robot);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_TRUE(contains(msg, robot)) << msg;
+    EXPECT_TRUE(contains(msg, "leg_joints.left: expected a list of 6 joint names")) << msg;
+  }
+}
+
+TEST_F(ConfigFiles, RobotServoOverrideInheritsTheDefault) {
+  const std::string urdf = kConfigDir + "/robots/hrp4/hrp4.urdf";
+  const std::string robot = write("robot.yaml",
+      "name: r\nurdf: " + urdf + "\nbase_link: body\n"
+      "frames: {left_sole: a, right_sole: b, left_ft_sensor: c, right_ft_sensor: d, imu: e, torso: f}\n"
+      "leg_joints: {left: [A, B, C, D, E, F], right: [A, B, C, D, E, F]}\n"
+      "sole: {half_length_m: 0.1, half_width_m: 0.05, friction: 0.7}\n"
+      "servo:\n  default: {kp_Nm_per_rad: 100, kd_Nms_per_rad: 2, armature_kgm2: 0.1, damping_Nms_per_rad: 1}\n"
+      "  overrides:\n    B: {kp_Nm_per_rad: 50}\n");
+  const RobotDescription d = loadRobotDescription(robot);
+  EXPECT_DOUBLE_EQ(d.servoFor("A").kp_Nm_per_rad, 100.0);
+  EXPECT_DOUBLE_EQ(d.servoFor("B").kp_Nm_per_rad, 50.0);
+  EXPECT_DOUBLE_EQ(d.servoFor("B").kd_Nms_per_rad, 2.0);
+}
+
+}  // namespace
+}  // namespace softwalk

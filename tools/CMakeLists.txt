@@ -1,0 +1,1 @@
+# Offline tools: identification, plots, the lcm-spy launcher.
