@@ -80,7 +80,7 @@ TEST_F(ConfigFiles, MalformedYamlNamesFileAndLine) {
 TEST_F(ConfigFiles, UnknownKeyIsRejected) {
   const std::string path = scenario("duration_s: 1\ntiming:\n  control_period: 0.005\n");
   const std::string msg = errorOf(path);
-  EXPECT_TRUE(contains(msg, path + ":4")) << msg;
+  EXPECT_TRUE(contains(msg, path + ":5")) << msg;  // the line of the bad key
   EXPECT_TRUE(contains(msg, "timing.control_period: unknown key")) << msg;
   EXPECT_TRUE(contains(msg, "control_period_s")) << msg;  // says what was expected
 }
