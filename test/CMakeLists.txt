@@ -47,3 +47,14 @@ foreach(t ${SOFTWALK_CLI_TESTS})
   get_filename_component(name ${t} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:softwalk-sim> ${SOFTWALK_SOURCE_CONFIG_DIR})
 endforeach()
+
+# softwalk-bench: Google Benchmark timings of the real-time components. Not a test: run it
+# by hand (build/test/softwalk-bench) and read the medians.
+if(SOFTWALK_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB SOFTWALK_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
+  add_executable(softwalk-bench ${SOFTWALK_BENCH_SOURCES})
+  target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config benchmark::benchmark
+    softwalk_warnings)
+  target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+endif()

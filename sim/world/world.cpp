@@ -1,0 +1,590 @@
+// URDF + RobotDescription + WorldOptions -> MJCF (see world.hpp for what the model holds).
+//
+// Modelling choices, and why:
+//   - Bodies are written from urdfdom directly rather than letting MuJoCo import the URDF:
+//     MuJoCo's URDF import fixes the root to the world and fuses fixed-joint links, which
+//     would lose the sole/F-T/IMU frames and the sensor cut between ankle and foot.
+//   - Inertia comes only from the URDF <inertial> (inertiafromgeom="false"): geoms would
+//     otherwise add mass to massless frame links.
+//   - PD servo: HRP-4's servos are PD position servos tau = kp (q* - q) + kd (qd* - qd),
+//     saturated at the joint's effort. One `general` actuator per joint with gain kp and
+//     affine bias [0, -kp, -kd] gives exactly tau = kp ctrl - kp q - kd qd; the HAL writes
+//     ctrl = q* + (kd qd* + tau_ff) / kp, so the whole PD + feed-forward sum is clamped by
+//     one forcerange = URDF effort, as on the real servo. Armature (rotor inertia through
+//     the gear) and viscous damping are joint properties and act in every servo mode.
+//   - Integrator: semi-implicit Euler by default. MuJoCo's Euler treats joint damping
+//     implicitly but actuator forces (the servo's kd) explicitly. Its implicit integrator
+//     treats kd implicitly too but costs about twice as much per step on this model
+//     (it differentiates the whole velocity-dependent force). Both are explicit in the
+//     servo's kp. For m q'' = -kp q - kd q' stepped semi-implicitly with step h, stability
+//     needs 2 b + a < 4 with a = kp h^2 / m, b = kd h / m. The joint's effective inertia is
+//     at least its armature (the link inertia only adds to the mass matrix), so
+//     2 b + a <= 2 with m = armature is a sufficient bound with a factor-2 margin;
+//     buildWorld() rejects Euler for servos outside it (choose Integrator::Implicit or a
+//     smaller step). HRP-4's servos are far inside (2b + a ~ 1.1 for the hips at 1 ms).
+//   - Solver Newton with elliptic friction cones: Newton converges in a few iterations on
+//     the small contact problems of two feet, and elliptic cones are the exact Coulomb
+//     cone (pyramids bias the tangential force). Dense Jacobians: nv ~ 40, sparse does not
+//     pay.
+//   - Contacts: only foot geoms and the ground take part (contype/conaffinity bits in
+//     world.hpp); every other collision geom is kept for display with contype = conaffinity
+//     = 0. Friction = RobotDescription::sole.friction on both foot and ground (MuJoCo uses
+//     the larger of the two). condim 3: torsional friction emerges from the several contact
+//     points of a flat sole.
+//   - njmax/nconmax are sized from the number of foot geoms (MuJoCo's memory grows with
+//     njmax squared).
+#include "softwalk/sim/world.hpp"
+
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace softwalk::sim {
+
+const char* toString(TerrainKind kind) {
+  switch (kind) {
+    case TerrainKind::Flat: return "flat";
+  }
+  return "unknown";
+}
+
+const char* toString(Integrator integrator) {
+  switch (integrator) {
+    case Integrator::Euler: return "euler";
+    case Integrator::Implicit: return "implicit";
+  }
+  return "unknown";
+}
+
+const char* toString(SoleKind kind) {
+  switch (kind) {
+    case SoleKind::RigidFootBox: return "rigid_foot_box";
+  }
+  return "unknown";
+}
+
+std::string forceSensorName(const std::string& ft_frame) { return ft_frame + "_force"; }
+std::string torqueSensorName(const std::string& ft_frame) { return ft_frame + "_torque"; }
+std::string imuQuatSensorName(const std::string& imu_frame) { return imu_frame + "_quat"; }
+std::string imuGyroSensorName(const std::string& imu_frame) { return imu_frame + "_gyro"; }
+std::string imuAccelSensorName(const std::string& imu_frame) { return imu_frame + "_accel"; }
+
+namespace {
+
+/// Round-trip exact number formatting, so that the MJCF carries the URDF's values bit for bit.
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+std::string vec3(double x, double y, double z) { return num(x) + " " + num(y) + " " + num(z); }
+
+std::string xmlEscape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string poseAttributes(const urdf::Pose& p) {
+  const auto& r = p.rotation;
+  return "pos=\"" + vec3(p.position.x, p.position.y, p.position.z) + "\" quat=\"" + num(r.w) +
+         " " + vec3(r.x, r.y, r.z) + "\"";
+}
+
+Eigen::Quaterniond toEigen(const urdf::Rotation& r) { return Eigen::Quaterniond(r.w, r.x, r.y, r.z); }
+
+Eigen::Isometry3d toIsometry(const urdf::Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = toEigen(p.rotation).normalized().toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return t;
+}
+
+std::string poseAttributes(const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.linear());
+  return "pos=\"" + vec3(t.translation().x(), t.translation().y(), t.translation().z()) +
+         "\" quat=\"" + num(q.w()) + " " + vec3(q.x(), q.y(), q.z()) + "\"";
+}
+
+// ---- terrain: one emitter per TerrainKind ------------------------------------------------
+
+struct TerrainXml {
+  std::string asset;      ///< inside <asset>
+  std::string worldbody;  ///< inside <worldbody>
+  int max_contacts_per_foot_geom = 0;
+};
+
+std::string groundContactAttributes(double friction, double timeconst) {
+  return "contype=\"" + std::to_string(kGroundContype) + "\" conaffinity=\"" +
+         std::to_string(kGroundConaffinity) + "\" condim=\"3\" friction=\"" + num(friction) +
+         " 0.005 0.0001\" solref=\"" + num(timeconst) + " 1\"";
+}
+
+TerrainXml emitFlatTerrain(const FlatTerrainOptions& flat, double friction, double timeconst) {
+  TerrainXml t;
+  t.asset =
+      "    <texture name=\"grid\" type=\"2d\" builtin=\"checker\" rgb1=\".25 .3 .35\" "
+      "rgb2=\".35 .4 .45\" width=\"256\" height=\"256\"/>\n"
+      "    <material name=\"grid\" texture=\"grid\" texrepeat=\"40 40\"/>\n";
+  // A plane collides over its whole extent whatever its size; the size is for display.
+  t.worldbody = "    <geom name=\"" + std::string(kGroundGeomName) +
+                "\" type=\"plane\" size=\"50 50 0.1\" pos=\"0 0 " + num(flat.height_m) +
+                "\" material=\"grid\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+  t.max_contacts_per_foot_geom = 4;  // box-plane gives at most 4 points, sphere/cylinder fewer
+  return t;
+}
+
+TerrainXml emitTerrain(const WorldOptions& o, double friction, double timeconst) {
+  switch (o.terrain) {
+    case TerrainKind::Flat: return emitFlatTerrain(o.flat, friction, timeconst);
+  }
+  throw std::invalid_argument("world options: unknown terrain kind");
+}
+
+// ---- robot ---------------------------------------------------------------------------
+
+class RobotWriter {
+ public:
+  RobotWriter(const urdf::ModelInterface& model, const RobotDescription& desc,
+              const WorldOptions& options, std::string urdf_name, double contact_timeconst)
+      : model_(model),
+        desc_(desc),
+        options_(options),
+        urdf_name_(std::move(urdf_name)),
+        contact_timeconst_(contact_timeconst) {}
+
+  void validateAndClassify() {
+    const auto root = model_.getRoot();
+    if (!root) throw std::invalid_argument(urdf_name_ + ": URDF has no root link");
+    root_name_ = root->name;
+    auto require_link = [&](const std::string& frame, const char* what) {
+      if (frame.empty())
+        throw std::invalid_argument(std::string("robot description: ") + what + " is empty");
+      if (!model_.getLink(frame))
+        throw std::invalid_argument(urdf_name_ + ": no link named \"" + frame + "\" (the " +
+                                    what + " of the robot description)");
+    };
+    require_link(desc_.base_link, "base_link");
+    require_link(desc_.imu_frame, "imu frame");
+    for (Side s : kSides) {
+      require_link(desc_.sole_frames[s], s == Side::Left ? "left sole frame" : "right sole frame");
+      require_link(desc_.ft_sensor_frames[s],
+                   s == Side::Left ? "left F/T sensor frame" : "right F/T sensor frame");
+      // MuJoCo's force/torque sensor measures the interaction between the body carrying
+      // the site and its parent, i.e. the load of that body's subtree. The F/T frame is
+      // either the first link of the foot side (the sole in its subtree) or a frame fixed
+      // on the foot. The sensor body is the F/T frame's link or its nearest ancestor
+      // through fixed joints whose subtree holds the sole.
+      const std::string& ft = desc_.ft_sensor_frames[s];
+      std::string body = ft;
+      Eigen::Isometry3d body_to_frame = Eigen::Isometry3d::Identity();
+      while (!isInSubtree(desc_.sole_frames[s], body)) {
+        const auto link = model_.getLink(body);
+        const auto pj = link ? link->parent_joint : nullptr;
+        if (!pj || pj->type != urdf::Joint::FIXED)
+          throw std::invalid_argument(urdf_name_ + ": F/T sensor frame \"" + ft +
+                                      "\" is neither above sole frame \"" + desc_.sole_frames[s] +
+                                      "\" nor fixed to a link above it; the sensor must cut the "
+                                      "leg between ankle and sole");
+        body_to_frame = toIsometry(pj->parent_to_joint_origin_transform) * body_to_frame;
+        body = pj->parent_link_name;
+      }
+      const auto k = static_cast<size_t>(index(s));
+      sensor_body_[k] = body;
+      sensor_site_pose_[k] = body_to_frame;
+      collectSubtree(body, foot_links_[k]);
+    }
+    for (Side s : kSides)
+      for (const auto& l : foot_links_[static_cast<size_t>(index(s))])
+        if (foot_links_[static_cast<size_t>(index(other(s)))].count(l))
+          throw std::invalid_argument(urdf_name_ + ": link \"" + l +
+                                      "\" is below both F/T sensor frames");
+    for (const auto& [joint, servo] : desc_.servo_overrides) {
+      (void)servo;
+      const auto j = model_.getJoint(joint);
+      if (!j || j->type == urdf::Joint::FIXED)
+        throw std::invalid_argument("robot description: servo override for \"" + joint +
+                                    "\", which is not an actuated joint of " + urdf_name_);
+    }
+  }
+
+  std::string writeBodies(WorldModel& out) {
+    std::string xml;
+    writeLink(*model_.getRoot(), nullptr, 2, xml, out);
+    for (Side s : kSides)
+      if (foot_geoms_[static_cast<size_t>(index(s))] == 0)
+        throw std::invalid_argument(
+            urdf_name_ + ": no box, sphere or cylinder collision geometry below F/T frame \"" +
+            desc_.ft_sensor_frames[s] + "\"; the " + toString(s) + " foot cannot touch the ground");
+    return xml;
+  }
+
+  std::string writeActuators(const WorldModel& out) const {
+    std::string xml;
+    for (const auto& j : out.joints) {
+      const double kp = j.servo.kp_Nm_per_rad;
+      const double kd = j.servo.kd_Nms_per_rad;
+      xml += "    <general name=\"" + xmlEscape(j.name) + "\" joint=\"" + xmlEscape(j.name) +
+             "\" gaintype=\"fixed\" gainprm=\"" + num(kp) + "\" biastype=\"affine\" biasprm=\"0 " +
+             num(-kp) + " " + num(-kd) + "\" ctrllimited=\"false\"";
+      if (j.effort_limit_Nm > 0.0)
+        xml += " forcelimited=\"true\" forcerange=\"" + num(-j.effort_limit_Nm) + " " +
+               num(j.effort_limit_Nm) + "\"";
+      else
+        xml += " forcelimited=\"false\"";
+      xml += "/>\n";
+    }
+    return xml;
+  }
+
+  int footGeomCount() const { return foot_geoms_[0] + foot_geoms_[1]; }
+  int limitedJointCount() const { return limited_joints_; }
+  const std::string& rootName() const { return root_name_; }
+  const std::string& sensorBody(Side s) const { return sensor_body_[static_cast<size_t>(index(s))]; }
+  double subtreeMass(const std::string& link) const {
+    double m = 0.0;
+    std::set<std::string> links;
+    collectSubtree(link, links);
+    for (const auto& l : links) {
+      const auto lk = model_.getLink(l);
+      if (lk && lk->inertial) m += lk->inertial->mass;
+    }
+    return m;
+  }
+
+ private:
+  bool isInSubtree(const std::string& link, const std::string& ancestor) const {
+    for (auto l = model_.getLink(link); l; l = l->getParent())
+      if (l->name == ancestor) return true;
+    return false;
+  }
+
+  void collectSubtree(const std::string& link, std::set<std::string>& out) const {
+    out.insert(link);
+    const auto l = model_.getLink(link);
+    if (!l) return;
+    for (const auto& c : l->child_links)
+      if (c) collectSubtree(c->name, out);
+  }
+
+  bool isDisplacedSensorFrame(const std::string& link) const {
+    for (size_t k = 0; k < 2; ++k)
+      if (link == desc_.ft_sensor_frames[kSides[k]] && sensor_body_[k] != link) return true;
+    return false;
+  }
+
+  int footSide(const std::string& link) const {
+    for (Side s : kSides)
+      if (foot_links_[static_cast<size_t>(index(s))].count(link)) return index(s);
+    return -1;
+  }
+
+  void writeLink(const urdf::Link& link, const urdf::Joint* parent_joint, int depth,
+                 std::string& xml, WorldModel& out) {
+    const std::string ind(static_cast<size_t>(2 * depth), ' ');
+    const std::string name = xmlEscape(link.name);
+    xml += ind + "<body name=\"" + name + "\"";
+    if (parent_joint) xml += " " + poseAttributes(parent_joint->parent_to_joint_origin_transform);
+    xml += ">\n";
+    out.frames.push_back(link.name);
+
+    if (!parent_joint) {
+      xml += ind + "  <freejoint name=\"" + name + "_free\"/>\n";
+    } else {
+      writeJoint(*parent_joint, ind + "  ", xml, out);
+    }
+
+    if (link.inertial && link.inertial->mass > 0.0) {
+      const auto& in = *link.inertial;
+      out.total_mass_kg += in.mass;
+      Eigen::Matrix3d inertia_com;
+      inertia_com << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      // URDF gives the tensor in the inertial frame; MJCF fullinertia is in the body frame.
+      const Eigen::Matrix3d r = toEigen(in.origin.rotation).toRotationMatrix();
+      const Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
+      xml += ind + "  <inertial pos=\"" +
+             vec3(in.origin.position.x, in.origin.position.y, in.origin.position.z) +
+             "\" mass=\"" + num(in.mass) + "\" fullinertia=\"" +
+             vec3(i_body(0, 0), i_body(1, 1), i_body(2, 2)) + " " +
+             vec3(i_body(0, 1), i_body(0, 2), i_body(1, 2)) + "\"/>\n";
+    }
+
+    // Every link frame as a site: sensors attach to sites, and the HAL finds frames by name.
+    // (An F/T frame fixed on the foot sits on the sensor body instead, see below.)
+    if (!isDisplacedSensorFrame(link.name))
+      xml += ind + "  <site name=\"" + name + "\" size=\"0.005\" rgba=\"1 0.5 0 0.5\"/>\n";
+    for (size_t k = 0; k < 2; ++k)
+      if (link.name == sensor_body_[k] && sensor_body_[k] != desc_.ft_sensor_frames[kSides[k]])
+        xml += ind + "  <site name=\"" + xmlEscape(desc_.ft_sensor_frames[kSides[k]]) + "\" " +
+               poseAttributes(sensor_site_pose_[k]) + " size=\"0.005\" rgba=\"1 0.5 0 0.5\"/>\n";
+
+    const int side = footSide(link.name);
+    int geom_index = 0;
+    for (const auto& col : link.collision_array) {
+      if (!col || !col->geometry) continue;
+      std::string type_and_size;
+      switch (col->geometry->type) {
+        case urdf::Geometry::BOX: {
+          const auto& b = dynamic_cast<const urdf::Box&>(*col->geometry);
+          type_and_size = "type=\"box\" size=\"" + vec3(b.dim.x / 2, b.dim.y / 2, b.dim.z / 2) + "\"";
+          break;
+        }
+        case urdf::Geometry::SPHERE: {
+          const auto& s = dynamic_cast<const urdf::Sphere&>(*col->geometry);
+          type_and_size = "type=\"sphere\" size=\"" + num(s.radius) + "\"";
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto& c = dynamic_cast<const urdf::Cylinder&>(*col->geometry);
+          type_and_size = "type=\"cylinder\" size=\"" + num(c.radius) + " " + num(c.length / 2) + "\"";
+          break;
+        }
+        default:
+          continue;  // meshes need files and never touch the ground here: not simulated
+      }
+      xml += ind + "  <geom name=\"" + name + "_collision" + std::to_string(geom_index++) + "\" " +
+             type_and_size + " " + poseAttributes(col->origin);
+      if (side >= 0 && options_.sole == SoleKind::RigidFootBox) {
+        ++foot_geoms_[static_cast<size_t>(side)];
+        xml += " contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
+               std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
+               num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(contact_timeconst_) +
+               " 1\" rgba=\"0.8 0.3 0.3 1\"";
+      } else {
+        xml += " contype=\"0\" conaffinity=\"0\" group=\"1\" rgba=\"0.7 0.7 0.75 1\"";
+      }
+      xml += "/>\n";
+    }
+
+    for (const auto& cj : link.child_joints) {
+      const auto child = model_.getLink(cj->child_link_name);
+      writeLink(*child, cj.get(), depth + 1, xml, out);
+    }
+    xml += ind + "</body>\n";
+  }
+
+  void writeJoint(const urdf::Joint& j, const std::string& ind, std::string& xml, WorldModel& out) {
+    const char* type = nullptr;
+    switch (j.type) {
+      case urdf::Joint::FIXED: return;  // welded body, no DOF
+      case urdf::Joint::REVOLUTE:
+      case urdf::Joint::CONTINUOUS: type = "hinge"; break;
+      case urdf::Joint::PRISMATIC: type = "slide"; break;
+      default:
+        throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name +
+                                    "\" is floating or planar; only fixed, revolute, continuous "
+                                    "and prismatic joints are supported below the root");
+    }
+    Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+    if (axis.norm() < 1e-9)
+      throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name + "\" has a zero axis");
+    axis.normalize();
+
+    ActuatedJoint a;
+    a.name = j.name;
+    a.servo = desc_.servoFor(j.name);
+    if (!(a.servo.kp_Nm_per_rad > 0.0))
+      throw std::invalid_argument("robot description: servo kp of joint \"" + j.name +
+                                  "\" must be > 0 (position servo)");
+    if (options_.integrator == Integrator::Euler) {
+      const double m = a.servo.armature_kgm2;
+      const double h = options_.timestep_s;
+      const double bound = m > 0.0 ? 2.0 * a.servo.kd_Nms_per_rad * h / m + a.servo.kp_Nm_per_rad * h * h / m
+                                   : std::numeric_limits<double>::infinity();
+      if (!(bound <= 2.0))
+        throw std::invalid_argument(
+            "robot description: servo of joint \"" + j.name + "\" (kp " + num(a.servo.kp_Nm_per_rad) +
+            ", kd " + num(a.servo.kd_Nms_per_rad) + ", armature " + num(m) +
+            ") is not stable under the Euler integrator at a " + num(h) +
+            " s step: need 2 kd h / armature + kp h^2 / armature <= 2, got " + num(bound) +
+            "; raise the armature, lower the gains or the step, or use Integrator::Implicit");
+    }
+    if (j.limits) {
+      a.effort_limit_Nm = j.limits->effort;
+      a.velocity_limit_radps = j.limits->velocity;
+      if (j.type != urdf::Joint::CONTINUOUS) {
+        if (!(j.limits->lower < j.limits->upper))
+          throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name +
+                                      "\" has lower limit >= upper limit");
+        a.position_limited = true;
+        a.lower_rad = j.limits->lower;
+        a.upper_rad = j.limits->upper;
+      }
+    }
+    xml += ind + "<joint name=\"" + xmlEscape(j.name) + "\" type=\"" + type + "\" axis=\"" +
+           vec3(axis.x(), axis.y(), axis.z()) + "\" armature=\"" + num(a.servo.armature_kgm2) +
+           "\" damping=\"" + num(a.servo.damping_Nms_per_rad) + "\"";
+    if (a.position_limited) {
+      // Mechanical stops: MuJoCo joint-limit constraints.
+      xml += " limited=\"true\" range=\"" + num(a.lower_rad) + " " + num(a.upper_rad) + "\"";
+      ++limited_joints_;
+    } else {
+      xml += " limited=\"false\"";
+    }
+    xml += "/>\n";
+    out.joints.push_back(std::move(a));
+  }
+
+  const urdf::ModelInterface& model_;
+  const RobotDescription& desc_;
+  const WorldOptions& options_;
+  std::string urdf_name_;
+  double contact_timeconst_;
+  std::string root_name_;
+  std::array<std::set<std::string>, 2> foot_links_;
+  std::array<std::string, 2> sensor_body_;
+  std::array<Eigen::Isometry3d, 2> sensor_site_pose_{
+      {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()}};
+  std::array<int, 2> foot_geoms_{{0, 0}};
+  int limited_joints_ = 0;
+};
+
+void validateOptions(const WorldOptions& o) {
+  if (!(o.timestep_s > 0.0 && o.timestep_s <= 0.01))
+    throw std::invalid_argument("world options: timestep_s must be in (0, 0.01] s, got " +
+                                num(o.timestep_s));
+  if (!(o.gravity_mps2 >= 0.0 && o.gravity_mps2 < 100.0))
+    throw std::invalid_argument("world options: gravity_mps2 must be in [0, 100), got " +
+                                num(o.gravity_mps2));
+  if (!(o.rigid_contact_timeconst_s > 0.0))
+    throw std::invalid_argument("world options: rigid_contact_timeconst_s must be > 0");
+  if (o.solver_iterations < 1 || o.solver_iterations > 1000)
+    throw std::invalid_argument("world options: solver_iterations must be in [1, 1000]");
+}
+
+}  // namespace
+
+WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,
+                                    const RobotDescription& desc, const WorldOptions& options) {
+  validateOptions(options);
+  if (!(desc.sole.friction > 0.0))
+    throw std::invalid_argument("robot description: sole.friction must be > 0");
+  const auto model = urdf::parseURDF(urdf_xml);
+  if (!model) throw std::invalid_argument(urdf_name + ": not a valid URDF (urdfdom rejected it)");
+
+  // MuJoCo requires solref time constants of at least two steps to stay stable.
+  const double timeconst = std::max(options.rigid_contact_timeconst_s, 2.0 * options.timestep_s);
+
+  RobotWriter writer(*model, desc, options, urdf_name, timeconst);
+  writer.validateAndClassify();
+
+  WorldModel out;
+  out.options = options;
+  out.root_body = writer.rootName();
+  const std::string bodies = writer.writeBodies(out);
+  for (Side s : kSides) {
+    const auto k = static_cast<size_t>(index(s));
+    out.ft_sensor_body[k] = writer.sensorBody(s);
+    out.mass_below_ft_kg[k] = writer.subtreeMass(out.ft_sensor_body[k]);
+  }
+  const TerrainXml terrain = emitTerrain(options, desc.sole.friction, timeconst);
+
+  out.nconmax = std::max(16, 2 * writer.footGeomCount() * terrain.max_contacts_per_foot_geom);
+  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit; margin.
+  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + 32;
+
+  std::ostringstream x;
+  x << "<mujoco model=\"" << xmlEscape(desc.name.empty() ? "robot" : desc.name) << "\">\n"
+    << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" fusestatic=\"false\" "
+       "discardvisual=\"false\"/>\n"
+    << "  <option timestep=\"" << num(options.timestep_s) << "\" gravity=\"0 0 "
+    << num(-options.gravity_mps2)
+    << "\" integrator=\""
+    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"dense\" "
+       "iterations=\""
+    << options.solver_iterations << "\" tolerance=\"1e-10\"/>\n"
+    << "  <size njmax=\"" << out.njmax << "\" nconmax=\"" << out.nconmax << "\"/>\n"
+    << "  <visual><global offwidth=\"1280\" offheight=\"720\"/></visual>\n"
+    << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
+    << "  <asset>\n"
+    << terrain.asset << "  </asset>\n"
+    << "  <worldbody>\n"
+    << "    <light name=\"sun\" directional=\"true\" pos=\"0 0 5\" dir=\"0 0.3 -1\"/>\n"
+    << terrain.worldbody << bodies << "  </worldbody>\n"
+    << "  <actuator>\n"
+    << writer.writeActuators(out) << "  </actuator>\n"
+    << "  <sensor>\n";
+  for (Side s : kSides) {
+    const std::string ft = xmlEscape(desc.ft_sensor_frames[s]);
+    x << "    <force name=\"" << xmlEscape(forceSensorName(desc.ft_sensor_frames[s]))
+      << "\" site=\"" << ft << "\"/>\n"
+      << "    <torque name=\"" << xmlEscape(torqueSensorName(desc.ft_sensor_frames[s]))
+      << "\" site=\"" << ft << "\"/>\n";
+  }
+  const std::string imu = xmlEscape(desc.imu_frame);
+  x << "    <framequat name=\"" << xmlEscape(imuQuatSensorName(desc.imu_frame))
+    << "\" objtype=\"site\" objname=\"" << imu << "\"/>\n"
+    << "    <gyro name=\"" << xmlEscape(imuGyroSensorName(desc.imu_frame)) << "\" site=\"" << imu
+    << "\"/>\n"
+    << "    <accelerometer name=\"" << xmlEscape(imuAccelSensorName(desc.imu_frame))
+    << "\" site=\"" << imu << "\"/>\n"
+    << "    <subtreecom name=\"" << kComPosSensorName << "\" body=\"" << xmlEscape(out.root_body)
+    << "\"/>\n"
+    << "    <subtreelinvel name=\"" << kComVelSensorName << "\" body=\""
+    << xmlEscape(out.root_body) << "\"/>\n"
+    << "  </sensor>\n"
+    << "</mujoco>\n";
+  out.mjcf = x.str();
+  return out;
+}
+
+void finishLoadedModel(const WorldModel& world, mjModel* model) {
+  if (!model) throw std::runtime_error("world: no model to finish");
+  if (model->nu != static_cast<int>(world.joints.size()))
+    throw std::runtime_error("world: loaded model has " + std::to_string(model->nu) +
+                             " actuators, the world describes " + std::to_string(world.joints.size()));
+  for (size_t a = 0; a < world.joints.size(); ++a) {
+    const char* name = mj_id2name(model, mjOBJ_ACTUATOR, static_cast<int>(a));
+    const int joint = mj_name2id(model, mjOBJ_JOINT, world.joints[a].name.c_str());
+    if (!name || world.joints[a].name != name || joint < 0 ||
+        model->actuator_trnid[2 * a] != joint)
+      throw std::runtime_error("world: actuator " + std::to_string(a) + " of the loaded model is not the servo of joint \"" +
+                               world.joints[a].name + "\"");
+  }
+  if (mj_name2id(model, mjOBJ_GEOM, kGroundGeomName) < 0)
+    throw std::runtime_error("world: loaded model has no ground geom");
+  switch (world.options.terrain) {
+    case TerrainKind::Flat: break;  // a plane: everything is in the XML
+  }
+}
+
+double groundHeightAt(const WorldModel& world, double /*x_world*/, double /*y_world*/) {
+  switch (world.options.terrain) {
+    case TerrainKind::Flat: return world.options.flat.height_m;
+  }
+  return 0.0;
+}
+
+WorldModel buildWorld(const RobotDescription& desc, const WorldOptions& options) {
+  std::ifstream in(desc.urdf_path);
+  if (!in)
+    throw std::runtime_error("robot description: cannot read URDF \"" + desc.urdf_path + "\"");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return buildWorldFromUrdfString(ss.str(), desc.urdf_path, desc, options);
+}
+
+}  // namespace softwalk::sim
