@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# softwalk-sim: --help works; bad usage and each kind of bad configuration exit with code 2
+# and one message line naming the file and the key. Usage: sim_usage_errors.sh SIM CONFIG_DIR
+set -u
+sim="$1"; config="$2"
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+failures=0
+
+expect() {  # expect CODE PATTERN -- ARGS...
+  local code="$1" pattern="$2"; shift 3
+  local out rc
+  out=$("$sim" "$@" 2>&1); rc=$?
+  if [[ $rc -ne $code ]]; then
+    echo "FAIL: '$*' exited $rc, expected $code. Output: $out"; failures=$((failures + 1)); return
+  fi
+  if ! grep -qE -- "$pattern" <<<"$out"; then
+    echo "FAIL: '$*' output lacks /$pattern/: $out"; failures=$((failures + 1)); return
+  fi
+  echo "ok: $* -> $rc"
+}
+
+robot="$config/robots/hrp4/robot.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {control_period: 0.005}\n' "$robot" > "$tmp/unknown.yaml"
+printf 'name: t\nrobot: %s\nduration_s: long\n' "$robot" > "$tmp/type.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1e9\n' "$robot" > "$tmp/range.yaml"
+printf 'name: t\nrobot: [%s\n' "$robot" > "$tmp/malformed.yaml"
+
+expect 0 "Usage|--scenario" -- --help
+expect 2 "unrecognized|The following argument" -- --no-such-flag
+expect 2 "seed" -- --seed minus-one
+expect 2 "$tmp/missing.yaml: cannot open file" -- --scenario "$tmp/missing.yaml"
+expect 2 "$tmp/malformed.yaml:[0-9]+: malformed YAML" -- --scenario "$tmp/malformed.yaml"
+expect 2 "$tmp/unknown.yaml:4: timing.control_period: unknown key" -- --scenario "$tmp/unknown.yaml"
+expect 2 "duration_s: expected a number in \[0, 3600\], got \"long\"" -- --scenario "$tmp/type.yaml"
+expect 2 "duration_s: expected a number in \[0, 3600\], got \"1e9\"" -- --scenario "$tmp/range.yaml"
+
+# Nothing was written by a rejected run.
+[[ -e MUJOCO_LOG.TXT ]] && { echo "FAIL: MUJOCO_LOG.TXT written"; failures=$((failures + 1)); }
+[[ $failures -eq 0 ]] || exit 1
