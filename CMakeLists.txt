@@ -20,7 +20,7 @@ option(SOFTWALK_WERROR "Treat warnings as errors" OFF)
 add_library(softwalk_warnings INTERFACE)
 target_compile_options(softwalk_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast
-  -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference
+  -Wcast-align -Wunused -Woverloaded-virtual
   $<$<BOOL:${SOFTWALK_WERROR}>:-Werror>)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
