@@ -1,0 +1,92 @@
+// The paper's three layers, one at a time and chained, on an HRP-4-sized problem 100 m from
+// the origin, with inputs that change every iteration so no branch is predicted for free.
+#include "softwalk/stabilizer.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace {
+
+using namespace softwalk;
+
+constexpr double kMass = 38.13;
+
+StabilizerConfig benchConfig() {
+  StabilizerConfig c;
+  c.mass_kg = kMass;
+  c.admittance.nominal_force_z_N = 0.5 * kMass * 9.81;
+  c.distribution.sole_margin_m = 0.005;
+  return c;
+}
+
+std::vector<StabilizerInput> benchInputs() {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<StabilizerInput> inputs(256);
+  const Eigen::Vector2d origin(100.0, -40.0);
+  for (size_t k = 0; k < inputs.size(); ++k) {
+    StabilizerInput& in = inputs[k];
+    in.phase = (k % 3 == 0) ? StancePhase::LeftSupport : StancePhase::DoubleSupport;
+    in.feet[0] = {origin + Eigen::Vector2d(0.02, 0.09), 0.05};
+    in.feet[1] = {origin + Eigen::Vector2d(-0.02, -0.09), -0.02};
+    in.desired.com_pos_world = origin + 0.03 * Eigen::Vector2d(u(rng), u(rng));
+    in.desired.com_vel_world = 0.05 * Eigen::Vector2d(u(rng), u(rng));
+    in.desired.zmp_pos_world = origin + 0.05 * Eigen::Vector2d(u(rng), u(rng));
+    in.measured.com_pos_world = in.desired.com_pos_world + 0.01 * Eigen::Vector2d(u(rng), u(rng));
+    in.measured.com_vel_world = in.desired.com_vel_world + 0.02 * Eigen::Vector2d(u(rng), u(rng));
+    in.measured.zmp_pos_world = in.desired.zmp_pos_world + 0.01 * Eigen::Vector2d(u(rng), u(rng));
+    in.com_pos_world << in.measured.com_pos_world, 0.78;
+    for (auto& mu : in.mu_measured_sole) {
+      mu << 2.0 * u(rng), 2.0 * u(rng), 187.0 + 30.0 * u(rng), 0.02 * u(rng), 0.02 * u(rng), 0.1 * u(rng);
+    }
+  }
+  return inputs;
+}
+
+void BM_ZmpComTracking(benchmark::State& st) {
+  ZmpComTracker tracker;
+  tracker.init(benchConfig().zmp_com);
+  const auto inputs = benchInputs();
+  size_t k = 0;
+  for (auto _ : st) {
+    const StabilizerInput& in = inputs[k++ & 255];
+    ZmpComResult r = tracker.update(in.desired, in.measured);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_ZmpComTracking);
+
+void BM_SoleAdmittance(benchmark::State& st) {
+  SoleAdmittance admittance;
+  admittance.init(benchConfig().admittance);
+  const auto inputs = benchInputs();
+  SoleWrench6d ref;
+  ref << 0.0, 0.0, 187.0, 0.0, 0.0, 0.0;
+  size_t k = 0;
+  for (auto _ : st) {
+    SoleAdmittanceOutput o =
+        admittance.update(SoleContactPhase::DoubleSupport, ref, inputs[k++ & 255].mu_measured_sole[0]);
+    benchmark::DoNotOptimize(o);
+  }
+}
+BENCHMARK(BM_SoleAdmittance);
+
+void BM_StabilizerChain(benchmark::State& st) {
+  Stabilizer stabilizer;
+  stabilizer.init(benchConfig());
+  const auto inputs = benchInputs();
+  StabilizerOutput out;
+  StabilizerTelemetry tel;
+  size_t k = 0;
+  for (auto _ : st) {
+    stabilizer.update(inputs[k++ & 255], out, tel);
+    benchmark::DoNotOptimize(out);
+    benchmark::DoNotOptimize(tel);
+  }
+}
+BENCHMARK(BM_StabilizerChain);
+
+}  // namespace
