@@ -1,0 +1,475 @@
+// Whole-body kinematics: weighted, damped, box-constrained Gauss-Newton (Levenberg-
+// Marquardt). The algorithm and its reasons are in whole_body_ik.hpp.
+#include "softwalk/whole_body_ik.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace softwalk {
+namespace {
+
+// Rows of the stacked task system A dx ~ b.
+constexpr int kRowsFoot = 6;
+constexpr int kRowCom = 12;
+constexpr int kRowTorso = 15;
+constexpr int kRowPelvis = 18;
+constexpr int kRowsHigh = 15;  // feet and COM: the part of E that sets the damping
+
+int rowFoot(int side) { return kRowsFoot * side; }
+
+// log(R_des R^T) as a rotation vector in world: the rotation that takes the current
+// orientation to the desired one. Via the quaternion (sign chosen for the short way),
+// exact up to pi and smooth near zero.
+Eigen::Vector3d rotationError(const Eigen::Matrix3d& R_des, const Eigen::Matrix3d& R) {
+  Eigen::Quaterniond dq(R_des * R.transpose());
+  if (dq.w() < 0.0) dq.coeffs() = -dq.coeffs();
+  const double s = dq.vec().norm();
+  if (s < 1e-12) return 2.0 * dq.vec();
+  return (2.0 * std::atan2(s, dq.w()) / s) * dq.vec();
+}
+
+bool finiteIsometry(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
+
+void requireFinite(double v, const char* name) {
+  if (!std::isfinite(v))
+    throw std::invalid_argument(std::string("WholeBodyIkConfig.") + name + " must be finite");
+}
+
+void requireNonNegative(double v, const char* name) {
+  requireFinite(v, name);
+  if (v < 0.0)
+    throw std::invalid_argument(std::string("WholeBodyIkConfig.") + name + " must be >= 0");
+}
+
+void requirePositive(double v, const char* name) {
+  requireFinite(v, name);
+  if (!(v > 0.0))
+    throw std::invalid_argument(std::string("WholeBodyIkConfig.") + name + " must be > 0");
+}
+
+void validate(const WholeBodyIkConfig& c) {
+  if (c.max_iterations < 1)
+    throw std::invalid_argument("WholeBodyIkConfig.max_iterations must be >= 1");
+  if (c.max_damping_retries < 0)
+    throw std::invalid_argument("WholeBodyIkConfig.max_damping_retries must be >= 0");
+  if (c.max_active_set_iterations < 1)
+    throw std::invalid_argument("WholeBodyIkConfig.max_active_set_iterations must be >= 1");
+  requirePositive(c.position_tolerance_m, "position_tolerance_m");
+  requirePositive(c.orientation_tolerance_rad, "orientation_tolerance_rad");
+  requireNonNegative(c.step_tolerance, "step_tolerance");
+  requireNonNegative(c.min_step, "min_step");
+  requireNonNegative(c.foot_position_weight_contact, "foot_position_weight_contact");
+  requireNonNegative(c.foot_orientation_weight_contact, "foot_orientation_weight_contact");
+  requireNonNegative(c.foot_position_weight_swing, "foot_position_weight_swing");
+  requireNonNegative(c.foot_orientation_weight_swing, "foot_orientation_weight_swing");
+  for (int k = 0; k < 3; ++k) {
+    requireNonNegative(c.com_weight[k], "com_weight");
+    requireNonNegative(c.torso_orientation_weight[k], "torso_orientation_weight");
+    requireNonNegative(c.pelvis_orientation_weight[k], "pelvis_orientation_weight");
+  }
+  requireNonNegative(c.posture_weight, "posture_weight");
+  requireNonNegative(c.leg_posture_weight, "leg_posture_weight");
+  // A positive floor keeps H + lambda I positive definite whatever the weights.
+  requirePositive(c.damping_min, "damping_min");
+  requireNonNegative(c.damping_error_gain, "damping_error_gain");
+  requirePositive(c.dt_s, "dt_s");
+  requirePositive(c.velocity_limit_scale, "velocity_limit_scale");
+  requireNonNegative(c.position_limit_margin_rad, "position_limit_margin_rad");
+}
+
+}  // namespace
+
+Eigen::Matrix3d uprightOrientationBetween(const Eigen::Matrix3d& left_sole_world,
+                                          const Eigen::Matrix3d& right_sole_world) {
+  // Mean of the unit headings rather than of the yaw angles: no wrap-around at +-pi.
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  Eigen::Vector2d first = Eigen::Vector2d::UnitX();
+  bool have_first = false;
+  for (const Eigen::Matrix3d* R : {&left_sole_world, &right_sole_world}) {
+    const Eigen::Vector2d heading(R->coeff(0, 0), R->coeff(1, 0));
+    const double n = heading.norm();
+    if (!(n > 1e-9) || !std::isfinite(n)) continue;  // sole x axis vertical: no heading
+    if (!have_first) {
+      first = heading / n;
+      have_first = true;
+    }
+    sum += heading / n;
+  }
+  // Opposite headings have no mean: keep the left one.
+  const Eigen::Vector2d h = sum.norm() > 1e-9 ? sum : first;
+  return Eigen::AngleAxisd(std::atan2(h.y(), h.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+void WholeBodyIk::init(const KinematicModel& model, const RobotDescription& robot,
+                       const WholeBodyIkConfig& config) {
+  validate(config);
+  const int nj = model.numJoints();
+  const int nv = model.nv();
+
+  std::array<int, 2> soles{};
+  for (Side s : kSides) {
+    const std::string& name = robot.sole_frames[s];
+    const int f = model.frameIndex(name);
+    if (f < 0)
+      throw std::invalid_argument("WholeBodyIk: " + std::string(toString(s)) + " sole frame '" +
+                                  name + "' is not a frame of the kinematic model");
+    soles[static_cast<size_t>(index(s))] = f;
+  }
+  const int torso = model.frameIndex(robot.torso_frame);
+  if (torso < 0)
+    throw std::invalid_argument("WholeBodyIk: torso frame '" + robot.torso_frame +
+                                "' is not a frame of the kinematic model");
+
+  Eigen::VectorXd lower = model.jointLower().array() + config.position_limit_margin_rad;
+  Eigen::VectorXd upper = model.jointUpper().array() - config.position_limit_margin_rad;
+  for (int j = 0; j < nj; ++j) {
+    if (!(lower[j] <= upper[j]))
+      throw std::invalid_argument("WholeBodyIk: position_limit_margin_rad leaves no range for joint '" +
+                                  model.jointNames()[static_cast<size_t>(j)] + "'");
+  }
+
+  Eigen::VectorXd weights = Eigen::VectorXd::Constant(nj, config.posture_weight);
+  for (Side s : kSides) {
+    for (const std::string& name : robot.leg_joints[static_cast<size_t>(index(s))]) {
+      const int j = model.jointIndex(name);
+      if (j < 0)
+        throw std::invalid_argument("WholeBodyIk: " + std::string(toString(s)) + " leg joint '" +
+                                    name + "' is not a joint of the kinematic model");
+      weights[j] = config.leg_posture_weight;
+    }
+  }
+
+  // Half-sitting, projected into the limits: the posture target must be reachable.
+  Eigen::VectorXd half_sitting = Eigen::VectorXd::Zero(nj);
+  for (const auto& [name, angle] : robot.half_sitting) {
+    const int j = model.jointIndex(name);
+    if (j < 0)
+      throw std::invalid_argument("WholeBodyIk: half-sitting joint '" + name +
+                                  "' is not a joint of the kinematic model");
+    if (!std::isfinite(angle))
+      throw std::invalid_argument("WholeBodyIk: half-sitting angle of '" + name + "' is not finite");
+    half_sitting[j] = angle;
+  }
+  half_sitting = half_sitting.cwiseMax(lower).cwiseMin(upper);
+
+  Eigen::VectorXd max_step(nj);
+  for (int j = 0; j < nj; ++j) {
+    const double vmax = model.jointVelocityLimit()[j];
+    // A URDF velocity of 0 means "not given" for many exporters: no limit then.
+    max_step[j] = (config.limit_joint_velocity && std::isfinite(vmax) && vmax > 0.0)
+                      ? vmax * config.velocity_limit_scale * config.dt_s
+                      : std::numeric_limits<double>::infinity();
+  }
+
+  // Everything validated: commit.
+  model_ = &model;
+  config_ = config;
+  nv_ = nv;
+  nj_ = nj;
+  sole_frame_ = soles;
+  torso_frame_ = torso;
+  half_sitting_ = half_sitting;
+  lower_ = lower;
+  upper_ = upper;
+  max_step_ = max_step;
+  posture_weight_ = weights;
+  row_sqrt_weight_.setZero();
+
+  data_.emplace(model);
+  J6_.setZero(6, nv);
+  J3_.setZero(3, nv);
+  A_.setZero(21, nv);
+  b_.setZero();
+  e_.setZero();
+  H_.setZero(nv, nv);
+  M_.setZero(nv, nv);
+  g_.setZero(nv);
+  rhs_.setZero(nv);
+  dx_.setZero(nv);
+  lo_.setZero(nj);
+  hi_.setZero(nj);
+  box_lo_.setZero(nj);
+  box_hi_.setZero(nj);
+  active_.setZero(nj);
+  q_start_.setZero(nj);
+  q_cur_.setZero(nj);
+  q_trial_.setZero(nj);
+  posture_err_.setZero(nj);
+  llt_ = Eigen::LLT<Eigen::MatrixXd>(nv);
+}
+
+bool WholeBodyIk::evaluate(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                           const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                           double& cost, double& cost_high) {
+  KinematicData& data = *data_;
+  if (!forwardKinematics(*model_, data, base, q)) return false;
+  for (int s = 0; s < 2; ++s) {
+    const Eigen::Isometry3d& X = framePose(data, sole_frame_[static_cast<size_t>(s)]);
+    const Eigen::Isometry3d& X_des = targets.sole_pose_world[static_cast<size_t>(s)];
+    e_.segment<3>(rowFoot(s)) = X_des.translation() - X.translation();
+    e_.segment<3>(rowFoot(s) + 3) = rotationError(X_des.linear(), X.linear());
+  }
+  e_.segment<3>(kRowCom) = targets.com_pos_world - data.com_world;
+  e_.segment<3>(kRowTorso) =
+      rotationError(targets.torso_orientation_world, framePose(data, torso_frame_).linear());
+  e_.segment<3>(kRowPelvis) = rotationError(targets.pelvis_orientation_world, base.linear());
+  b_ = row_sqrt_weight_.cwiseProduct(e_);
+  posture_err_ = q_ref - q;
+  cost_high = 0.5 * e_.head<kRowsHigh>().squaredNorm();
+  cost = 0.5 * (b_.squaredNorm() +
+                posture_weight_.dot(posture_err_.cwiseAbs2()));
+  return std::isfinite(cost);
+}
+
+bool WholeBodyIk::highPriorityConverged() const {
+  const double tol_p = config_.position_tolerance_m;
+  const double tol_r = config_.orientation_tolerance_rad;
+  for (int s = 0; s < 2; ++s) {
+    if (e_.segment<3>(rowFoot(s)).norm() > tol_p) return false;
+    if (e_.segment<3>(rowFoot(s) + 3).norm() > tol_r) return false;
+  }
+  return e_.segment<3>(kRowCom).norm() <= tol_p;
+}
+
+void WholeBodyIk::buildJacobians() {
+  const KinematicData& data = *data_;
+  // Rows are scaled by the square roots of the weights: A^T A is then the weighted
+  // Gauss-Newton Hessian of E.
+  for (int s = 0; s < 2; ++s) {
+    frameJacobian(*model_, data, sole_frame_[static_cast<size_t>(s)], J6_);
+    for (int r = 0; r < 6; ++r)
+      A_.row(rowFoot(s) + r) = row_sqrt_weight_[rowFoot(s) + r] * J6_.row(r);
+  }
+  comJacobian(*model_, data, J3_);
+  for (int r = 0; r < 3; ++r) A_.row(kRowCom + r) = row_sqrt_weight_[kRowCom + r] * J3_.row(r);
+  frameJacobian(*model_, data, torso_frame_, J6_);
+  for (int r = 0; r < 3; ++r)
+    A_.row(kRowTorso + r) = row_sqrt_weight_[kRowTorso + r] * J6_.row(3 + r);
+  // The pelvis is the base: its angular velocity is v[3..6) itself.
+  A_.middleRows<3>(kRowPelvis).setZero();
+  for (int r = 0; r < 3; ++r) A_(kRowPelvis + r, 3 + r) = row_sqrt_weight_[kRowPelvis + r];
+
+  H_.noalias() = A_.transpose() * A_;
+  H_.diagonal().tail(nj_) += posture_weight_;
+  g_.noalias() = A_.transpose() * b_;
+  g_.tail(nj_) += posture_weight_.cwiseProduct(posture_err_);
+}
+
+int WholeBodyIk::solveBox(double lambda) {
+  // minimise 1/2 dx^T (H + lambda I) dx - g^T dx  s.t.  lo <= dq <= hi (base free).
+  // Active set with the system kept at full size: a joint fixed at a bound gets an
+  // identity row and column, its bound on the right-hand side, and its column moved to
+  // the right-hand side of the others.
+  // The active set starts from the previous step's (reset each tick in solve()): joints
+  // on a bound tend to stay there, and a wrong guess is released by the sign check.
+  constexpr double kViolation = 1e-12;
+  int factorizations = 0;
+  for (int pass = 0; pass < config_.max_active_set_iterations; ++pass) {
+    M_ = H_;
+    M_.diagonal().array() += lambda;
+    rhs_ = g_;
+    for (int j = 0; j < nj_; ++j) {
+      if (active_[j] == 0) continue;
+      const int i = 6 + j;
+      const double v = active_[j] > 0 ? hi_[j] : lo_[j];
+      rhs_.noalias() -= v * M_.col(i);
+      M_.row(i).setZero();
+      M_.col(i).setZero();
+      M_(i, i) = 1.0;
+      rhs_[i] = v;
+    }
+    llt_.compute(M_);
+    ++factorizations;
+    if (llt_.info() != Eigen::Success) {
+      dx_.setZero();
+      return factorizations;
+    }
+    dx_ = llt_.solve(rhs_);
+    if (!dx_.allFinite()) {
+      dx_.setZero();
+      return factorizations;
+    }
+
+    bool changed = false;
+    for (int j = 0; j < nj_; ++j) {
+      if (active_[j] != 0) continue;
+      const double d = dx_[6 + j];
+      if (d < lo_[j] - kViolation) {
+        active_[j] = -1;
+        changed = true;
+      } else if (d > hi_[j] + kViolation) {
+        active_[j] = 1;
+        changed = true;
+      }
+    }
+    if (!changed) {
+      // KKT sign check: release a bound that the quadratic model would rather leave.
+      for (int j = 0; j < nj_; ++j) {
+        if (active_[j] == 0) continue;
+        const int i = 6 + j;
+        const double grad = H_.row(i).dot(dx_) + lambda * dx_[i] - g_[i];
+        if ((active_[j] < 0 && grad < 0.0) || (active_[j] > 0 && grad > 0.0)) {
+          active_[j] = 0;
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  // Whatever the loop reached, the step is feasible.
+  dx_.tail(nj_) = dx_.tail(nj_).cwiseMax(lo_).cwiseMin(hi_);
+  return factorizations;
+}
+
+void WholeBodyIk::fillResult(double cost, WholeBodyIkResult& result) const {
+  for (int s = 0; s < 2; ++s) {
+    result.sole_position_error_m[static_cast<size_t>(s)] = e_.segment<3>(rowFoot(s)).norm();
+    result.sole_orientation_error_rad[static_cast<size_t>(s)] =
+        e_.segment<3>(rowFoot(s) + 3).norm();
+  }
+  result.com_error_m = e_.segment<3>(kRowCom).norm();
+  result.torso_orientation_error_rad = e_.segment<3>(kRowTorso).norm();
+  result.pelvis_orientation_error_rad = e_.segment<3>(kRowPelvis).norm();
+  double sum = 0.0;
+  int count = 0;
+  for (int j = 0; j < nj_; ++j) {
+    if (posture_weight_[j] > 0.0) {
+      sum += posture_err_[j] * posture_err_[j];
+      ++count;
+    }
+  }
+  result.posture_error_rms_rad = count > 0 ? std::sqrt(sum / count) : 0.0;
+  result.cost = cost;
+}
+
+WholeBodyIkResult WholeBodyIk::solve(const WholeBodyIkTargets& targets,
+                                     Eigen::Isometry3d& base_pose_world,
+                                     Eigen::Ref<Eigen::VectorXd> q) {
+  WholeBodyIkResult result;
+  if (model_ == nullptr) {
+    result.flags = kIkNotInitialized;
+    return result;
+  }
+  bool inputs_ok = q.size() == nj_ && q.allFinite() && finiteIsometry(base_pose_world) &&
+                   targets.com_pos_world.allFinite() &&
+                   targets.torso_orientation_world.allFinite() &&
+                   targets.pelvis_orientation_world.allFinite() &&
+                   finiteIsometry(targets.sole_pose_world[0]) &&
+                   finiteIsometry(targets.sole_pose_world[1]);
+  if (targets.posture != nullptr)
+    inputs_ok = inputs_ok && targets.posture->size() == nj_ && targets.posture->allFinite();
+  if (!inputs_ok) {
+    result.flags = kIkInvalidInput;
+    return result;
+  }
+  const Eigen::VectorXd& q_ref = targets.posture != nullptr ? *targets.posture : half_sitting_;
+
+  for (int s = 0; s < 2; ++s) {
+    const bool contact = targets.in_contact[static_cast<size_t>(s)];
+    const double wp = contact ? config_.foot_position_weight_contact : config_.foot_position_weight_swing;
+    const double wr =
+        contact ? config_.foot_orientation_weight_contact : config_.foot_orientation_weight_swing;
+    row_sqrt_weight_.segment<3>(rowFoot(s)).setConstant(std::sqrt(wp));
+    row_sqrt_weight_.segment<3>(rowFoot(s) + 3).setConstant(std::sqrt(wr));
+  }
+  row_sqrt_weight_.segment<3>(kRowCom) = config_.com_weight.cwiseSqrt();
+  row_sqrt_weight_.segment<3>(kRowTorso) = config_.torso_orientation_weight.cwiseSqrt();
+  row_sqrt_weight_.segment<3>(kRowPelvis) = config_.pelvis_orientation_weight.cwiseSqrt();
+
+  // The tick's box: position limits, and the velocity budget around the input.
+  q_start_ = q.cwiseMax(lower_).cwiseMin(upper_);
+  if (q_start_ != q) result.flags |= kIkInputClamped;
+  box_lo_ = (q_start_ - max_step_).cwiseMax(lower_);
+  box_hi_ = (q_start_ + max_step_).cwiseMin(upper_);
+  q_cur_ = q_start_;
+  active_.setZero();
+  Eigen::Isometry3d base_cur = base_pose_world;
+
+  double cost = 0.0;
+  double cost_high = 0.0;
+  if (!evaluate(targets, q_ref, base_cur, q_cur_, cost, cost_high)) {
+    result.flags = kIkInvalidInput;
+    return result;
+  }
+
+  bool stalled = false;
+  bool small_step = false;
+  double damping_scale = 1.0;
+  for (int it = 0; it < config_.max_iterations; ++it) {
+    buildJacobians();
+    lo_ = (box_lo_ - q_cur_).cwiseMin(0.0);
+    hi_ = (box_hi_ - q_cur_).cwiseMax(0.0);
+    // Sugihara's damping: the squared error of the hard tasks plus a floor, times a
+    // scale that grows on rejected steps and relaxes after accepted ones (classic LM),
+    // so that one bad linearisation does not cost rejections at every iteration.
+    double lambda = damping_scale * (config_.damping_error_gain * cost_high + config_.damping_min);
+    bool accepted = false;
+    for (int attempt = 0; attempt <= config_.max_damping_retries; ++attempt) {
+      result.factorizations += solveBox(lambda);
+      if (dx_.lpNorm<Eigen::Infinity>() <= config_.min_step) {
+        // At the solution (or nothing may move): no trial, rounding would only reject it.
+        small_step = true;
+        break;
+      }
+      Eigen::Isometry3d base_trial = base_cur;
+      q_trial_ = q_cur_;
+      integrateConfiguration(*model_, base_trial, q_trial_, dx_, 1.0);
+      // Rounding in q + dq must not leave the box.
+      q_trial_ = q_trial_.cwiseMax(box_lo_).cwiseMin(box_hi_);
+      double cost_trial = 0.0;
+      double cost_high_trial = 0.0;
+      if (evaluate(targets, q_ref, base_trial, q_trial_, cost_trial, cost_high_trial) &&
+          cost_trial <= cost) {
+        base_cur = base_trial;
+        q_cur_ = q_trial_;
+        cost = cost_trial;
+        cost_high = cost_high_trial;
+        accepted = true;
+        damping_scale = std::max(1.0, 0.1 * damping_scale);
+        break;
+      }
+      lambda *= 10.0;
+      damping_scale *= 10.0;
+    }
+    if (small_step) break;
+    if (!accepted) {
+      // Back to the last accepted configuration (data_ and e_ describe it again).
+      evaluate(targets, q_ref, base_cur, q_cur_, cost, cost_high);
+      stalled = true;
+      break;
+    }
+    ++result.iterations;
+    // Gauss-Newton converges quadratically: after a step of size s what is left of the
+    // low-priority tasks' correction is of order s^2. So stop once the hard tasks are met
+    // (measured on the new FK) and the step that got there was small.
+    const double step = dx_.lpNorm<Eigen::Infinity>();
+    if (step <= config_.step_tolerance && highPriorityConverged()) break;
+    // Nothing moves any more (budget used up, or a best-effort minimum).
+    small_step = step <= config_.min_step;
+    if (small_step) break;
+  }
+
+  const bool converged = highPriorityConverged();
+  if (converged) result.flags |= kIkConverged;
+  if (!converged && (stalled || small_step)) result.flags |= kIkStalled;
+  if (!converged && !stalled && !small_step) result.flags |= kIkMaxIterations;
+  constexpr double kOnBound = 1e-12;
+  for (int j = 0; j < nj_; ++j) {
+    if (q_cur_[j] <= lower_[j] + kOnBound || q_cur_[j] >= upper_[j] - kOnBound)
+      result.flags |= kIkPositionLimitActive;
+    if (std::abs(q_cur_[j] - q_start_[j]) >= max_step_[j] - kOnBound)
+      result.flags |= kIkVelocityLimitActive;
+  }
+  fillResult(cost, result);
+  // Warm-started tick after tick, the base rotation would drift from orthonormal by
+  // rounding: project it back (a change of order 1e-16).
+  base_cur.linear() = Eigen::Quaterniond(base_cur.linear()).normalized().toRotationMatrix();
+  base_pose_world = base_cur;
+  q = q_cur_;
+  return result;
+}
+
+}  // namespace softwalk
