@@ -24,8 +24,9 @@
 //     smaller step). HRP-4's servos are far inside (2b + a ~ 1.1 for the hips at 1 ms).
 //   - Solver Newton with elliptic friction cones: Newton converges in a few iterations on
 //     the small contact problems of two feet, and elliptic cones are the exact Coulomb
-//     cone (pyramids bias the tangential force). Dense Jacobians: nv ~ 40, sparse does not
-//     pay.
+//     cone (pyramids bias the tangential force). Jacobians "auto": dense for the rigid-sole
+//     robot (nv ~ 40, sparse does not pay), sparse with soft soles (nv ~ 120, every pad a
+//     leaf DOF: about twice as fast as dense).
 //   - Contacts: only foot geoms and the ground take part (contype/conaffinity bits in
 //     world.hpp); every other collision geom is kept for display with contype = conaffinity
 //     = 0. Friction = RobotDescription::sole.friction on both foot and ground (MuJoCo uses
@@ -57,6 +58,9 @@ namespace softwalk::sim {
 const char* toString(TerrainKind kind) {
   switch (kind) {
     case TerrainKind::Flat: return "flat";
+    case TerrainKind::Plank: return "plank";
+    case TerrainKind::Gravel: return "gravel";
+    case TerrainKind::PlankToGravel: return "plank_to_gravel";
   }
   return "unknown";
 }
@@ -72,6 +76,7 @@ const char* toString(Integrator integrator) {
 const char* toString(SoleKind kind) {
   switch (kind) {
     case SoleKind::RigidFootBox: return "rigid_foot_box";
+    case SoleKind::SoftPads: return "soft_pads";
   }
   return "unknown";
 }
@@ -134,7 +139,9 @@ std::string poseAttributes(const Eigen::Isometry3d& t) {
 struct TerrainXml {
   std::string asset;      ///< inside <asset>
   std::string worldbody;  ///< inside <worldbody>
-  int max_contacts_per_foot_geom = 0;
+  /// Contact points one foot geom may make with the terrain, per kind of foot geom.
+  int max_contacts_per_box = 0;
+  int max_contacts_per_sphere = 0;
 };
 
 std::string groundContactAttributes(double friction, double timeconst) {
@@ -143,7 +150,27 @@ std::string groundContactAttributes(double friction, double timeconst) {
          " 0.005 0.0001\" solref=\"" + num(timeconst) + " 1\"";
 }
 
-TerrainXml emitFlatTerrain(const FlatTerrainOptions& flat, double friction, double timeconst) {
+bool hasPlank(TerrainKind k) { return k == TerrainKind::Plank || k == TerrainKind::PlankToGravel; }
+bool hasGravel(TerrainKind k) { return k == TerrainKind::Gravel || k == TerrainKind::PlankToGravel; }
+
+void validateTerrain(const WorldOptions& o) {
+  if (!std::isfinite(o.flat.height_m))
+    throw std::invalid_argument("world options: flat.height_m must be finite");
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    if (!(p.thickness_m > 0.0 && p.thickness_m < 0.5 && p.x_max_m > p.x_min_m && p.y_max_m > p.y_min_m))
+      throw std::invalid_argument("world options: plank needs 0 < thickness_m < 0.5 m, x_max_m > "
+                                  "x_min_m and y_max_m > y_min_m");
+  }
+  if (o.terrain == TerrainKind::PlankToGravel &&
+      !(o.plank.x_max_m > o.gravel.x_min_m && o.plank.x_max_m < o.gravel.x_max_m))
+    throw std::invalid_argument("world options: plank_to_gravel needs the plank's front end "
+                                "(plank.x_max_m) inside the gravel patch's x range");
+}
+
+/// Floor (every kind), plank and gravel bed. The floor plane is the geom kGroundGeomName.
+TerrainXml emitTerrain(const WorldOptions& o, const GravelField& gravel, double friction,
+                       double timeconst) {
   TerrainXml t;
   t.asset =
       "    <texture name=\"grid\" type=\"2d\" builtin=\"checker\" rgb1=\".25 .3 .35\" "
@@ -151,17 +178,39 @@ TerrainXml emitFlatTerrain(const FlatTerrainOptions& flat, double friction, doub
       "    <material name=\"grid\" texture=\"grid\" texrepeat=\"40 40\"/>\n";
   // A plane collides over its whole extent whatever its size; the size is for display.
   t.worldbody = "    <geom name=\"" + std::string(kGroundGeomName) +
-                "\" type=\"plane\" size=\"50 50 0.1\" pos=\"0 0 " + num(flat.height_m) +
+                "\" type=\"plane\" size=\"50 50 0.1\" pos=\"0 0 " + num(o.flat.height_m) +
                 "\" material=\"grid\" " + groundContactAttributes(friction, timeconst) + "/>\n";
-  t.max_contacts_per_foot_geom = 4;  // box-plane gives at most 4 points, sphere/cylinder fewer
-  return t;
-}
-
-TerrainXml emitTerrain(const WorldOptions& o, double friction, double timeconst) {
-  switch (o.terrain) {
-    case TerrainKind::Flat: return emitFlatTerrain(o.flat, friction, timeconst);
+  t.max_contacts_per_box = 4;  // box-plane gives at most 4 points
+  t.max_contacts_per_sphere = 1;
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    t.worldbody += "    <geom name=\"" + std::string(kPlankGeomName) + "\" type=\"box\" size=\"" +
+                   vec3(0.5 * (p.x_max_m - p.x_min_m), 0.5 * (p.y_max_m - p.y_min_m), 0.5 * p.thickness_m) +
+                   "\" pos=\"" +
+                   vec3(0.5 * (p.x_max_m + p.x_min_m), 0.5 * (p.y_max_m + p.y_min_m),
+                        o.flat.height_m + 0.5 * p.thickness_m) +
+                   "\" rgba=\"0.6 0.45 0.3 1\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+    t.max_contacts_per_box += 8;  // box-box: up to 8
+    t.max_contacts_per_sphere += 1;
   }
-  throw std::invalid_argument("world options: unknown terrain kind");
+  if (hasGravel(o.terrain)) {
+    const double top = *std::max_element(gravel.height_m.begin(), gravel.height_m.end());
+    const double span_x = gravel.cell_x_m * (gravel.ncol - 1);
+    const double span_y = gravel.cell_y_m * (gravel.nrow - 1);
+    // Elevations (normalised to [0, 1], times size[2]) are filled by finishLoadedModel().
+    t.asset += "    <hfield name=\"" + std::string(kGravelHfieldName) + "\" nrow=\"" +
+               std::to_string(gravel.nrow) + "\" ncol=\"" + std::to_string(gravel.ncol) +
+               "\" size=\"" + vec3(0.5 * span_x, 0.5 * span_y, std::max(top, 1e-4)) + " 0.01\"/>\n";
+    t.worldbody += "    <geom name=\"" + std::string(kGravelGeomName) + "\" type=\"hfield\" hfield=\"" +
+                   kGravelHfieldName + "\" pos=\"" +
+                   vec3(gravel.x_min_m + 0.5 * span_x, gravel.y_min_m + 0.5 * span_y, o.flat.height_m) +
+                   "\" rgba=\"0.55 0.52 0.48 1\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+    // Boxes: MuJoCo makes one contact per penetrated triangle prism, up to mjMAXCONPAIR
+    // per pair. Spheres: installSphereHfieldCollision() makes at most 2.
+    t.max_contacts_per_box += mjMAXCONPAIR;
+    t.max_contacts_per_sphere += 2;
+  }
+  return t;
 }
 
 // ---- robot ---------------------------------------------------------------------------
@@ -222,6 +271,7 @@ class RobotWriter {
         if (foot_links_[static_cast<size_t>(index(other(s)))].count(l))
           throw std::invalid_argument(urdf_name_ + ": link \"" + l +
                                       "\" is below both F/T sensor frames");
+    if (options_.sole == SoleKind::SoftPads) classifySoftSoles();
     for (const auto& [joint, servo] : desc_.servo_overrides) {
       (void)servo;
       const auto j = model_.getJoint(joint);
@@ -261,6 +311,9 @@ class RobotWriter {
   }
 
   int footGeomCount() const { return foot_geoms_[0] + foot_geoms_[1]; }
+  int footBoxCount() const { return foot_boxes_; }
+  int padCount() const { return pad_count_; }
+  const std::vector<SolePad>& pads(Side s) const { return pads_[static_cast<size_t>(index(s))]; }
   int limitedJointCount() const { return limited_joints_; }
   const std::string& rootName() const { return root_name_; }
   const std::string& sensorBody(Side s) const { return sensor_body_[static_cast<size_t>(index(s))]; }
@@ -288,6 +341,89 @@ class RobotWriter {
     if (!l) return;
     for (const auto& c : l->child_links)
       if (c) collectSubtree(c->name, out);
+  }
+
+  /// SoleKind::SoftPads: the pad layout of each sole, and the foot link that gives up the
+  /// pads' mass (the nearest link with mass at or above the sole frame, below the sensor).
+  void classifySoftSoles() {
+    const SoftSoleOptions& so = options_.soft_sole;
+    for (Side s : kSides) {
+      const auto k = static_cast<size_t>(index(s));
+      pads_[k] = layoutSolePads(desc_.sole, so);
+      const double dx = 2.0 * desc_.sole.half_length_m / so.pads_x;
+      const double dy = 2.0 * desc_.sole.half_width_m / so.pads_y;
+      pad_radius_ = so.pad_radius_m > 0.0 ? so.pad_radius_m : 0.4 * std::min(dx, dy);
+      if (!(pad_radius_ <= so.thickness_m))
+        throw std::invalid_argument("world options: soft_sole.pad_radius_m must not exceed the "
+                                    "sole thickness");
+      Eigen::Isometry3d foot_to_sole = Eigen::Isometry3d::Identity();
+      std::string link = desc_.sole_frames[s];
+      for (;;) {
+        const auto l = model_.getLink(link);
+        if (l->inertial && l->inertial->mass > 0.0) break;
+        const auto pj = l->parent_joint;
+        if (!pj || pj->type != urdf::Joint::FIXED || !foot_links_[k].count(pj->parent_link_name))
+          throw std::invalid_argument(urdf_name_ + ": no link with mass fixed above sole frame \"" +
+                                      desc_.sole_frames[s] + "\" below its F/T sensor to carry the "
+                                      "soft sole's pads");
+        foot_to_sole = toIsometry(pj->parent_to_joint_origin_transform) * foot_to_sole;
+        link = pj->parent_link_name;
+      }
+      const double foot_mass = model_.getLink(link)->inertial->mass;
+      if (!(so.pads_mass_kg < 0.5 * foot_mass))
+        throw std::invalid_argument("world options: soft_sole.pads_mass_kg (" + num(so.pads_mass_kg) +
+                                    " kg) must be less than half the mass of foot link \"" + link +
+                                    "\" (" + num(foot_mass) + " kg), which gives it up");
+      Eigen::Vector3d centroid_sole = Eigen::Vector3d::Zero();
+      for (const SolePad& p : pads_[k]) centroid_sole += Eigen::Vector3d(p.x_m, p.y_m, 0.0);
+      centroid_sole /= static_cast<double>(pads_[k].size());
+      centroid_sole.z() = -(so.thickness_m - pad_radius_);
+      MassTransfer& t = mass_transfer_[link];
+      t.mass_kg += so.pads_mass_kg;
+      t.moment_kgm += so.pads_mass_kg * (foot_to_sole * centroid_sole);
+    }
+  }
+
+  /// Pad bodies under a sole frame's body (SoleKind::SoftPads).
+  void writePads(Side s, const std::string& ind, std::string& xml) {
+    const auto k = static_cast<size_t>(index(s));
+    const SoftSoleOptions& so = options_.soft_sole;
+    const SoleModel sm = computeSoleModel(desc_.sole, so, pads_[k], options_.timestep_s);
+    const double r = pad_radius_;
+    const double h = so.thickness_m;
+    const double timeconst = so.contact_timeconst_s > 0.0
+                                 ? std::max(so.contact_timeconst_s, 2.0 * options_.timestep_s)
+                                 : 2.0 * options_.timestep_s;
+    const double inertia = 0.4 * sm.pad_mass_kg * r * r;  // solid sphere
+    const std::string& sole = desc_.sole_frames[s];
+    int n = 0;
+    for (SolePad& p : pads_[k]) {
+      const std::string base = sole + "_pad" + std::to_string(n++);
+      if (model_.getLink(base))
+        throw std::invalid_argument(urdf_name_ + ": link name \"" + base +
+                                    "\" is taken; the soft sole needs it for a pad");
+      p.body = base;
+      p.joint = base;
+      p.geom = base;
+      // Unloaded, the sphere's lowest point is h below the sole frame; the slide axis is
+      // the sole normal, q > 0 pushes the pad up into the foam (compression).
+      xml += ind + "<body name=\"" + xmlEscape(base) + "\" pos=\"" + vec3(p.x_m, p.y_m, -(h - r)) + "\">\n";
+      xml += ind + "  <inertial pos=\"0 0 0\" mass=\"" + num(sm.pad_mass_kg) + "\" diaginertia=\"" +
+             vec3(inertia, inertia, inertia) + "\"/>\n";
+      xml += ind + "  <joint name=\"" + xmlEscape(base) + "\" type=\"slide\" axis=\"0 0 1\" stiffness=\"" +
+             num(p.stiffness_N_per_m) + "\" springref=\"0\" damping=\"" + num(p.damping_Ns_per_m) +
+             "\" armature=\"" + num(sm.pad_armature_kg) + "\" limited=\"true\" range=\"" +
+             num(-0.25 * h) + " " + num(0.8 * h) + "\"/>\n";
+      xml += ind + "  <geom name=\"" + xmlEscape(base) + "\" type=\"sphere\" size=\"" + num(r) +
+             "\" contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
+             std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
+             num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(timeconst) +
+             " 1\" solimp=\"" + num(so.contact_impedance) + " " + num(so.contact_impedance) +
+             " 0.001 0.5 2\" rgba=\"0.2 0.6 0.3 1\"/>\n";
+      xml += ind + "</body>\n";
+      ++foot_geoms_[k];
+      ++pad_count_;
+    }
   }
 
   bool isDisplacedSensorFrame(const std::string& link) const {
@@ -324,10 +460,21 @@ class RobotWriter {
       inertia_com << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
       // URDF gives the tensor in the inertial frame; MJCF fullinertia is in the body frame.
       const Eigen::Matrix3d r = toEigen(in.origin.rotation).toRotationMatrix();
-      const Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
-      xml += ind + "  <inertial pos=\"" +
-             vec3(in.origin.position.x, in.origin.position.y, in.origin.position.z) +
-             "\" mass=\"" + num(in.mass) + "\" fullinertia=\"" +
+      Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
+      double mass = in.mass;
+      Eigen::Vector3d com(in.origin.position.x, in.origin.position.y, in.origin.position.z);
+      const auto transfer = mass_transfer_.find(link.name);
+      if (transfer != mass_transfer_.end()) {
+        // The soft sole's pads are part of the foot's URDF mass: the foot keeps the rest,
+        // with its COM moved so that foot + unloaded pads have the URDF's COM, and its
+        // inertia scaled with its mass (the pads' own inertia is negligible).
+        const double rest = mass - transfer->second.mass_kg;
+        com = (mass * com - transfer->second.moment_kgm) / rest;
+        i_body *= rest / mass;
+        mass = rest;
+      }
+      xml += ind + "  <inertial pos=\"" + vec3(com.x(), com.y(), com.z()) +
+             "\" mass=\"" + num(mass) + "\" fullinertia=\"" +
              vec3(i_body(0, 0), i_body(1, 1), i_body(2, 2)) + " " +
              vec3(i_body(0, 1), i_body(0, 2), i_body(1, 2)) + "\"/>\n";
     }
@@ -369,6 +516,7 @@ class RobotWriter {
              type_and_size + " " + poseAttributes(col->origin);
       if (side >= 0 && options_.sole == SoleKind::RigidFootBox) {
         ++foot_geoms_[static_cast<size_t>(side)];
+        if (col->geometry->type == urdf::Geometry::BOX) ++foot_boxes_;
         xml += " contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
                std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
                num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(contact_timeconst_) +
@@ -378,6 +526,10 @@ class RobotWriter {
       }
       xml += "/>\n";
     }
+
+    if (options_.sole == SoleKind::SoftPads)
+      for (Side s : kSides)
+        if (link.name == desc_.sole_frames[s]) writePads(s, ind + "  ", xml);
 
     for (const auto& cj : link.child_joints) {
       const auto child = model_.getLink(cj->child_link_name);
@@ -459,7 +611,16 @@ class RobotWriter {
   std::array<Eigen::Isometry3d, 2> sensor_site_pose_{
       {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()}};
   std::array<int, 2> foot_geoms_{{0, 0}};
+  int foot_boxes_ = 0;
   int limited_joints_ = 0;
+  struct MassTransfer {
+    double mass_kg = 0.0;
+    Eigen::Vector3d moment_kgm = Eigen::Vector3d::Zero();  ///< mass * COM in the link frame
+  };
+  std::map<std::string, MassTransfer> mass_transfer_;  ///< foot link -> pads' mass it gives up
+  std::array<std::vector<SolePad>, 2> pads_;
+  double pad_radius_ = 0.0;
+  int pad_count_ = 0;
 };
 
 void validateOptions(const WorldOptions& o) {
@@ -480,6 +641,7 @@ void validateOptions(const WorldOptions& o) {
 WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,
                                     const RobotDescription& desc, const WorldOptions& options) {
   validateOptions(options);
+  validateTerrain(options);
   if (!(desc.sole.friction > 0.0))
     throw std::invalid_argument("robot description: sole.friction must be > 0");
   const auto model = urdf::parseURDF(urdf_xml);
@@ -500,11 +662,33 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
     out.ft_sensor_body[k] = writer.sensorBody(s);
     out.mass_below_ft_kg[k] = writer.subtreeMass(out.ft_sensor_body[k]);
   }
-  const TerrainXml terrain = emitTerrain(options, desc.sole.friction, timeconst);
+  if (options.sole == SoleKind::SoftPads)
+    for (Side s : kSides) {
+      const auto k = static_cast<size_t>(index(s));
+      out.sole_pads[k] = writer.pads(s);
+      out.sole_model[k] = computeSoleModel(desc.sole, options.soft_sole, out.sole_pads[k], options.timestep_s);
+      out.sole_thickness_m[k] = options.soft_sole.thickness_m;
+    }
+  if (hasGravel(options.terrain)) {
+    out.gravel = generateGravel(options.gravel);
+    if (options.terrain == TerrainKind::PlankToGravel)
+      // Under the board the bed is the floor (the board covers it): no stone pokes through.
+      for (int row = 0; row < out.gravel.nrow; ++row)
+        for (int col = 0; col < out.gravel.ncol; ++col)
+          if (out.gravel.x_min_m + col * out.gravel.cell_x_m < options.plank.x_max_m)
+            out.gravel.height_m[static_cast<size_t>(row) * static_cast<size_t>(out.gravel.ncol) +
+                                static_cast<size_t>(col)] = 0.0;
+  }
+  const TerrainXml terrain = emitTerrain(options, out.gravel, desc.sole.friction, timeconst);
 
-  out.nconmax = std::max(16, 2 * writer.footGeomCount() * terrain.max_contacts_per_foot_geom);
-  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit; margin.
-  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + 32;
+  // Contacts: every foot geom at its worst against the terrain (boxes: the rigid foot,
+  // spheres: the pads), both feet down.
+  const int foot_spheres = writer.footGeomCount() - writer.footBoxCount();
+  out.nconmax = std::max(16, writer.footBoxCount() * terrain.max_contacts_per_box +
+                                 foot_spheres * terrain.max_contacts_per_sphere);
+  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit (servo
+  // joints and pad travel stops); margin.
+  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + writer.padCount() + 32;
 
   std::ostringstream x;
   x << "<mujoco model=\"" << xmlEscape(desc.name.empty() ? "robot" : desc.name) << "\">\n"
@@ -513,7 +697,7 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
     << "  <option timestep=\"" << num(options.timestep_s) << "\" gravity=\"0 0 "
     << num(-options.gravity_mps2)
     << "\" integrator=\""
-    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"dense\" "
+    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"auto\" "
        "iterations=\""
     << options.solver_iterations << "\" tolerance=\"1e-10\"/>\n"
     << "  <size njmax=\"" << out.njmax << "\" nconmax=\"" << out.nconmax << "\"/>\n"
@@ -566,16 +750,39 @@ void finishLoadedModel(const WorldModel& world, mjModel* model) {
   }
   if (mj_name2id(model, mjOBJ_GEOM, kGroundGeomName) < 0)
     throw std::runtime_error("world: loaded model has no ground geom");
-  switch (world.options.terrain) {
-    case TerrainKind::Flat: break;  // a plane: everything is in the XML
+  for (Side s : kSides)
+    for (const SolePad& p : world.sole_pads[static_cast<size_t>(index(s))])
+      if (mj_name2id(model, mjOBJ_JOINT, p.joint.c_str()) < 0 ||
+          mj_name2id(model, mjOBJ_GEOM, p.geom.c_str()) < 0)
+        throw std::runtime_error("world: loaded model lacks soft-sole pad \"" + p.joint + "\"");
+  if (hasGravel(world.options.terrain)) {
+    installSphereHfieldCollision();
+    // MuJoCo 2.2 reads no elevations from XML: fill the height field here, normalised to
+    // [0, 1] of its size[2] (the bed's highest point above the geom, which is on the floor).
+    const int h = mj_name2id(model, mjOBJ_HFIELD, kGravelHfieldName);
+    const GravelField& g = world.gravel;
+    if (h < 0 || model->hfield_nrow[h] != g.nrow || model->hfield_ncol[h] != g.ncol)
+      throw std::runtime_error("world: loaded model's gravel height field does not match the world's");
+    const double top = model->hfield_size[4 * h + 2];
+    float* data = model->hfield_data + model->hfield_adr[h];
+    for (size_t i = 0; i < g.height_m.size(); ++i) data[i] = static_cast<float>(g.height_m[i] / top);
   }
 }
 
-double groundHeightAt(const WorldModel& world, double /*x_world*/, double /*y_world*/) {
-  switch (world.options.terrain) {
-    case TerrainKind::Flat: return world.options.flat.height_m;
+double groundHeightAt(const WorldModel& world, double x_world, double y_world) {
+  const WorldOptions& o = world.options;
+  double z = o.flat.height_m;
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    if (x_world >= p.x_min_m && x_world <= p.x_max_m && y_world >= p.y_min_m && y_world <= p.y_max_m)
+      z = std::max(z, o.flat.height_m + p.thickness_m);
   }
-  return 0.0;
+  if (hasGravel(o.terrain)) {
+    const double g = world.gravel.heightAt(x_world, y_world);
+    // (MuJoCo holds the elevations as float: a few nm of rounding.)
+    if (std::isfinite(g)) z = std::max(z, o.flat.height_m + g);
+  }
+  return z;
 }
 
 WorldModel buildWorld(const RobotDescription& desc, const WorldOptions& options) {

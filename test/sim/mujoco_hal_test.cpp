@@ -84,7 +84,7 @@ struct StandingRobot {
   JointCommand applied;
 
   explicit StandingRobot(RobotDescription d, std::vector<std::string> j, sim::WorldOptions w = {})
-      : desc(std::move(d)), joints(std::move(j)), hal(MujocoHalOptions{desc, w, 0.1}) {}
+      : desc(std::move(d)), joints(std::move(j)), hal(MujocoHalOptions{desc, w, 0.1, {}}) {}
 
   void start() {
     ASSERT_EQ(hal.init(halDescription(desc, joints)), HalStatus::Ok) << hal.lastError();
@@ -374,14 +374,14 @@ TEST(MujocoHal, CommandsOnlyASubsetOfJoints) {
 TEST(MujocoHal, InitRejectsBadDescriptions) {
   const RobotDescription d = sim::test_robot::description();
   {
-    MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+    MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
     auto h = halDescription(d, {"R_HIP_Y", "R_KNEE_PITCH"});
     EXPECT_EQ(hal.init(h), HalStatus::Error);
     EXPECT_NE(std::string(hal.lastError()).find("\"R_KNEE_PITCH\""), std::string::npos) << hal.lastError();
     EXPECT_EQ(hal.lifecycleState(), LifecycleState::Unconfigured);
   }
   {
-    MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+    MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
     auto h = halDescription(d, controllerJointOrder(d));
     h.control_period_s = 0.0055;
     EXPECT_EQ(hal.init(h), HalStatus::Error);
@@ -389,14 +389,14 @@ TEST(MujocoHal, InitRejectsBadDescriptions) {
         << hal.lastError();
   }
   {
-    MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+    MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
     auto h = halDescription(d, controllerJointOrder(d));
     h.ft_sensor_frames = {"l_ankle_ft", "r_foot"};
     EXPECT_EQ(hal.init(h), HalStatus::Error);
     EXPECT_NE(std::string(hal.lastError()).find("\"r_foot\""), std::string::npos) << hal.lastError();
   }
   {
-    MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+    MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
     auto h = halDescription(d, controllerJointOrder(d));
     h.imu_frame = "chest";
     EXPECT_EQ(hal.init(h), HalStatus::Error);
@@ -404,7 +404,7 @@ TEST(MujocoHal, InitRejectsBadDescriptions) {
   }
   {
     // Lifecycle order is enforced.
-    MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+    MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
     EXPECT_EQ(hal.configure(), HalStatus::Error);
     JointCommand c;
     EXPECT_EQ(hal.write(c, c), HalStatus::Error);
@@ -433,7 +433,7 @@ TEST(MujocoHal, MujocoMessagesNeverReachTheLogFile) {
   std::ofstream(urdf) << urdfWithMasslessMovingLink();
   RobotDescription d = sim::test_robot::description();
   d.urdf_path = urdf.string();
-  MujocoHal hal(MujocoHalOptions{d, {}, 0.1});
+  MujocoHal hal(MujocoHalOptions{d, {}, 0.1, {}});
   ASSERT_EQ(hal.init(halDescription(d, controllerJointOrder(d))), HalStatus::Ok) << hal.lastError();
   EXPECT_EQ(hal.configure(), HalStatus::Error);
   EXPECT_NE(std::string(hal.lastError()).find("MuJoCo rejected"), std::string::npos) << hal.lastError();
@@ -479,6 +479,75 @@ TEST(MujocoHal, MessagesFromInsideThePhysicsStep) {
   ASSERT_EQ(r.hal.activate(), HalStatus::Ok) << r.hal.lastError();
   EXPECT_EQ(r.hal.write(r.desired, r.applied), HalStatus::Ok) << r.hal.lastError();
   EXPECT_STREQ(r.hal.lastError(), "");
+}
+
+/// Runs `ticks` of standing with the given noise and returns the F/T z force and the first
+/// joint's position as read, per tick.
+std::vector<double> noisyReadings(const SensorNoiseOptions& noise, int ticks, std::vector<double>* truth_fz = nullptr) {
+  const RobotDescription d = sim::test_robot::description();
+  const std::vector<std::string> joints = controllerJointOrder(d);
+  MujocoHal hal(MujocoHalOptions{d, {}, 0.1, noise});
+  EXPECT_EQ(hal.init(halDescription(d, joints)), HalStatus::Ok) << hal.lastError();
+  EXPECT_EQ(hal.configure(), HalStatus::Ok) << hal.lastError();
+  EXPECT_EQ(hal.setInitialStateOnGround(offsetBasePose(), halfSitting(d, joints)), HalStatus::Ok);
+  EXPECT_EQ(hal.activate(), HalStatus::Ok);
+  RobotState state;
+  state.resize(static_cast<int>(joints.size()), 2);
+  JointCommand cmd, applied;
+  cmd.resize(static_cast<int>(joints.size()));
+  applied.resize(static_cast<int>(joints.size()));
+  cmd.position = halfSitting(d, joints);
+  std::vector<double> out;
+  for (int k = 0; k < ticks; ++k) {
+    EXPECT_EQ(hal.read(state), HalStatus::Ok);
+    out.push_back(state.force_torque[0].force_sensor.z());
+    out.push_back(state.joint_position[0]);
+    out.push_back(state.imu.angular_velocity_imu.x());
+    if (truth_fz) {
+      const mjtNum* f = hal.data()->sensordata + hal.model()->sensor_adr[mj_name2id(
+                                                     hal.model(), mjOBJ_SENSOR,
+                                                     sim::forceSensorName(d.ft_sensor_frames.left).c_str())];
+      truth_fz->push_back(-f[2]);
+    }
+    EXPECT_EQ(hal.write(cmd, applied), HalStatus::Ok);
+  }
+  return out;
+}
+
+TEST(MujocoHal, SeededSensorNoiseAndBias) {
+  SensorNoiseOptions noise;
+  noise.seed = 42;
+  noise.ft_force_std_N = 2.0;
+  noise.ft_force_bias_std_N = 5.0;
+  noise.joint_position_std_rad = 1e-3;
+  noise.imu_gyro_std_radps = 0.01;
+  noise.imu_gyro_bias_std_radps = 0.02;
+  const int ticks = 400;
+  std::vector<double> truth;
+  const std::vector<double> a = noisyReadings(noise, ticks, &truth);
+  const std::vector<double> b = noisyReadings(noise, ticks);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0) << "same seed, other readings";
+  SensorNoiseOptions other = noise;
+  other.seed = 43;
+  const std::vector<double> c = noisyReadings(other, ticks);
+  EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(double)), 0);
+  // The F/T error is a held bias plus white noise of the requested spread (the physics is
+  // the same in every run: noise only enters what read() reports).
+  double mean = 0.0, var = 0.0;
+  for (int k = 0; k < ticks; ++k) mean += a[3 * static_cast<size_t>(k)] - truth[static_cast<size_t>(k)];
+  mean /= ticks;
+  for (int k = 0; k < ticks; ++k) {
+    const double e = a[3 * static_cast<size_t>(k)] - truth[static_cast<size_t>(k)] - mean;
+    var += e * e;
+  }
+  EXPECT_NEAR(std::sqrt(var / (ticks - 1)), noise.ft_force_std_N, 0.15 * noise.ft_force_std_N);
+  EXPECT_GT(std::abs(mean), 0.1);  // a bias was drawn (|N(0, 5)| > 0.1 but for bad luck)
+  EXPECT_LT(std::abs(mean), 4 * noise.ft_force_bias_std_N);
+  // Off by default: readings are the physics.
+  std::vector<double> truth_off;
+  const std::vector<double> off = noisyReadings(SensorNoiseOptions{}, 50, &truth_off);
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(off[3 * static_cast<size_t>(k)], truth_off[static_cast<size_t>(k)]);
 }
 
 TEST(MujocoHal, RealTimeFactorStanding) {

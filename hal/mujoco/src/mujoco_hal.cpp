@@ -93,6 +93,27 @@ double clampTo(double v, double limit) { return limit > 0.0 ? std::clamp(v, -lim
 
 }  // namespace
 
+double MujocoHal::NoiseSource::gaussian(double std_dev) {
+  if (!(std_dev > 0.0)) return 0.0;
+  if (has_spare_) {
+    has_spare_ = false;
+    return std_dev * spare_;
+  }
+  auto uniform = [this] {
+    uint64_t z = (state_ += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
+  };
+  const double u1 = uniform();
+  const double u2 = uniform();
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  spare_ = r * std::sin(2.0 * M_PI * u2);
+  has_spare_ = true;
+  return std_dev * r * std::cos(2.0 * M_PI * u2);
+}
+
 MujocoHal::MujocoHal(MujocoHalOptions options) : options_(std::move(options)) {
   installMujocoHandlers();
 }
@@ -164,6 +185,15 @@ HalStatus MujocoHal::init(const HalDescription& desc) {
   }
   if (!(options_.damped_hold_kp_fraction >= 0.0 && options_.damped_hold_kp_fraction <= 1.0))
     return fail("init: damped_hold_kp_fraction must be in [0, 1]");
+  {
+    const SensorNoiseOptions& n = options_.noise;
+    for (double v : {n.joint_position_std_rad, n.joint_velocity_std_radps, n.ft_force_std_N,
+                     n.ft_torque_std_Nm, n.ft_force_bias_std_N, n.ft_torque_bias_std_Nm,
+                     n.imu_gyro_std_radps, n.imu_gyro_bias_std_radps, n.imu_orientation_std_rad,
+                     n.imu_accel_std_mps2})
+      if (!(v >= 0.0 && std::isfinite(v)))
+        return fail("init: sensor noise standard deviations must be finite and >= 0");
+  }
 
   desc_ = desc;
   physics_step_ns_ = step_ns;
@@ -275,6 +305,29 @@ HalStatus MujocoHal::configure() {
     if (sole_site_[k] < 0 || ft_body[k] < 0)
       return fail("configure: sole site or F/T body missing from the generated model");
   }
+  geom_is_pad_.assign(static_cast<size_t>(model_->ngeom), 0);
+  for (Side s : kSides) {
+    const auto k = static_cast<size_t>(index(s));
+    pad_qpos_adr_[k].clear();
+    for (const sim::SolePad& p : world_.sole_pads[k]) {
+      const int j = mj_name2id(model_, mjOBJ_JOINT, p.joint.c_str());
+      const int g = mj_name2id(model_, mjOBJ_GEOM, p.geom.c_str());
+      if (j < 0 || g < 0) return fail("configure: soft-sole pad missing from the generated model");
+      pad_qpos_adr_[k].push_back(model_->jnt_qposadr[j]);
+      geom_is_pad_[static_cast<size_t>(g)] = 1;
+    }
+  }
+  // Sensor biases, held for the run; the noise sequence restarts with the seed.
+  noise_.reset(options_.noise.seed);
+  ft_force_bias_.assign(ft_force_adr_.size(), Eigen::Vector3d::Zero());
+  ft_torque_bias_.assign(ft_force_adr_.size(), Eigen::Vector3d::Zero());
+  for (size_t k = 0; k < ft_force_adr_.size(); ++k)
+    for (int a = 0; a < 3; ++a) {
+      ft_force_bias_[k][a] = noise_.gaussian(options_.noise.ft_force_bias_std_N);
+      ft_torque_bias_[k][a] = noise_.gaussian(options_.noise.ft_torque_bias_std_Nm);
+    }
+  for (int a = 0; a < 3; ++a) gyro_bias_[a] = noise_.gaussian(options_.noise.imu_gyro_bias_std_radps);
+
   geom_side_.assign(static_cast<size_t>(model_->ngeom), -1);
   for (int g = 0; g < model_->ngeom; ++g)
     for (int b = model_->geom_bodyid[g]; b > 0; b = model_->body_parentid[b])
@@ -335,11 +388,30 @@ HalStatus MujocoHal::setInitialState(const Eigen::Isometry3d& base_pose_world,
 HalStatus MujocoHal::setInitialStateOnGround(const Eigen::Isometry3d& base_pose_world,
                                              const Eigen::VectorXd& q) {
   if (setInitialState(base_pose_world, q) != HalStatus::Ok) return HalStatus::Error;
-  // The sole that is lower with respect to the ground under it goes onto the ground.
+  // The foot that is lower with respect to the ground under it goes onto the ground: over
+  // each sole's contact points (pads, or a grid over the rigid rectangle), the largest
+  // height of the ground above the point.
   double lift = -std::numeric_limits<double>::infinity();
-  for (int site : sole_site_) {
-    const mjtNum* p = data_->site_xpos + 3 * site;
-    lift = std::max(lift, sim::groundHeightAt(world_, p[0], p[1]) - p[2]);
+  for (Side s : kSides) {
+    const auto k = static_cast<size_t>(index(s));
+    const int site = sole_site_[k];
+    const Eigen::Vector3d p_sole(data_->site_xpos[3 * site], data_->site_xpos[3 * site + 1],
+                                 data_->site_xpos[3 * site + 2]);
+    const Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R_sole(data_->site_xmat + 9 * site);
+    auto touch = [&](double x, double y, double below) {
+      const Eigen::Vector3d p = p_sole + R_sole * Eigen::Vector3d(x, y, -below);
+      lift = std::max(lift, sim::groundHeightAt(world_, p.x(), p.y()) - p.z());
+    };
+    if (!world_.sole_pads[k].empty()) {
+      for (const sim::SolePad& pad : world_.sole_pads[k]) touch(pad.x_m, pad.y_m, world_.sole_thickness_m[k]);
+    } else {
+      constexpr int kGrid = 9;
+      const double hl = options_.robot.sole.half_length_m;
+      const double hw = options_.robot.sole.half_width_m;
+      for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j)
+          touch(hl * (2.0 * i / (kGrid - 1) - 1.0), hw * (2.0 * j / (kGrid - 1) - 1.0), 0.0);
+    }
   }
   Eigen::Isometry3d shifted = base_pose_world;
   shifted.translation().z() += lift;
@@ -403,8 +475,10 @@ HalStatus MujocoHal::read(RobotState& state) {
   state.stamp_ns = now;
   for (Eigen::Index i = 0; i < n; ++i) {
     const auto a = static_cast<size_t>(controlled_actuator_[static_cast<size_t>(i)]);
-    state.joint_position[i] = data_->qpos[servos_[a].qpos_adr];
-    state.joint_velocity[i] = data_->qvel[servos_[a].dof_adr];
+    state.joint_position[i] =
+        data_->qpos[servos_[a].qpos_adr] + noise_.gaussian(options_.noise.joint_position_std_rad);
+    state.joint_velocity[i] =
+        data_->qvel[servos_[a].dof_adr] + noise_.gaussian(options_.noise.joint_velocity_std_radps);
     state.joint_torque[i] = data_->actuator_force[a];
     state.joint_stamp_ns[i] = now;
     state.joint_valid[i] = true;
@@ -418,8 +492,12 @@ HalStatus MujocoHal::read(RobotState& state) {
     ForceTorqueSample& ft = state.force_torque[k];
     const mjtNum* f = sd + ft_force_adr_[k];
     const mjtNum* t = sd + ft_torque_adr_[k];
-    ft.force_sensor = -Eigen::Vector3d(f[0], f[1], f[2]);
-    ft.torque_sensor = -Eigen::Vector3d(t[0], t[1], t[2]);
+    ft.force_sensor = -Eigen::Vector3d(f[0], f[1], f[2]) + ft_force_bias_[k];
+    ft.torque_sensor = -Eigen::Vector3d(t[0], t[1], t[2]) + ft_torque_bias_[k];
+    for (int a = 0; a < 3; ++a) {
+      ft.force_sensor[a] += noise_.gaussian(options_.noise.ft_force_std_N);
+      ft.torque_sensor[a] += noise_.gaussian(options_.noise.ft_torque_std_Nm);
+    }
     ft.stamp_ns = now;
     ft.valid = true;
   }
@@ -430,6 +508,20 @@ HalStatus MujocoHal::read(RobotState& state) {
   // MuJoCo's accelerometer reports the specific force (a - g) in the site frame: +g up at rest.
   state.imu.linear_acceleration_imu = Eigen::Vector3d(
       sd[imu_accel_adr_], sd[imu_accel_adr_ + 1], sd[imu_accel_adr_ + 2]);
+  if (options_.noise.imu_orientation_std_rad > 0.0) {
+    // A small rotation vector in the IMU frame, applied on the IMU side.
+    const Eigen::Vector3d rv(noise_.gaussian(options_.noise.imu_orientation_std_rad),
+                             noise_.gaussian(options_.noise.imu_orientation_std_rad),
+                             noise_.gaussian(options_.noise.imu_orientation_std_rad));
+    const double angle = rv.norm();
+    if (angle > 0.0)
+      state.imu.orientation_world_imu =
+          (state.imu.orientation_world_imu * Eigen::Quaterniond(Eigen::AngleAxisd(angle, rv / angle))).normalized();
+  }
+  for (int a = 0; a < 3; ++a) {
+    state.imu.angular_velocity_imu[a] += gyro_bias_[a] + noise_.gaussian(options_.noise.imu_gyro_std_radps);
+    state.imu.linear_acceleration_imu[a] += noise_.gaussian(options_.noise.imu_accel_std_mps2);
+  }
   state.imu.stamp_ns = now;
   state.imu.valid = true;
   return failed_ ? HalStatus::Error : HalStatus::Ok;
@@ -556,6 +648,27 @@ void MujocoHal::groundTruth(SimGroundTruth& out) const {
         Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>>(sm);
     out.contact_force_world[k].setZero();
     out.contact_count[k] = 0;
+    out.pads_in_contact[k] = 0;
+    double sum = 0.0;
+    double largest = 0.0;
+    for (int adr : pad_qpos_adr_[k]) {
+      sum += data_->qpos[adr];
+      largest = std::max(largest, data_->qpos[adr]);
+    }
+    out.sole_mean_compression_m[k] =
+        pad_qpos_adr_[k].empty() ? 0.0 : sum / static_cast<double>(pad_qpos_adr_[k].size());
+    out.sole_max_compression_m[k] = largest;
+  }
+  // Pads touching: count each pad geom once, however many contact points it has.
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    for (int g : {con.geom1, con.geom2}) {
+      if (!geom_is_pad_[static_cast<size_t>(g)]) continue;
+      bool first = true;
+      for (int e = 0; e < c && first; ++e)
+        first = data_->contact[e].geom1 != g && data_->contact[e].geom2 != g;
+      if (first) ++out.pads_in_contact[static_cast<size_t>(geom_side_[static_cast<size_t>(g)])];
+    }
   }
   for (int c = 0; c < data_->ncon; ++c) {
     const mjContact& con = data_->contact[c];

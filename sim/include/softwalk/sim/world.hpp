@@ -12,7 +12,11 @@
 //     (a `general` actuator named like the joint, effort-limited, see buildWorld());
 //   - a 6-axis F/T sensor at each RobotDescription::ft_sensor_frames site, an IMU at
 //     RobotDescription::imu_frame, the robot's COM position/velocity (sensor names below);
-//   - the ground, and contacts between the ground and the feet only.
+//   - the terrain (TerrainKind: floor plane, board, gravel height field), and contacts
+//     between the terrain and the feet only;
+//   - with SoleKind::SoftPads, under each sole frame a grid of compliant pads (bodies
+//     `<sole>_pad<i>` on slide joints of the same name, sphere geoms of the same name) that
+//     are the foot's only contact geoms (docs/simulation.md).
 //
 // Extension points (what changes when a terrain or a sole model is added; the HAL does
 // not change because it only uses the names above and the foot subtrees):
@@ -33,26 +37,167 @@
 #include <mujoco/mujoco.h>
 
 #include <array>
+#include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace softwalk::sim {
 
-/// Ground models. Only the kinds listed here are implemented.
-enum class TerrainKind { Flat };
+/// Ground models. Every kind has the floor plane (FlatTerrainOptions::height_m, geom
+/// kGroundGeomName); the others add to it.
+enum class TerrainKind {
+  Flat,           ///< the floor plane only
+  Plank,          ///< the floor plus a rigid board (PlankOptions): a step of its thickness
+  Gravel,         ///< the floor plus a seeded bed of stones (GravelOptions), a height field
+  PlankToGravel,  ///< the board for x < plank.x_max_m, the gravel bed after it (paper's video)
+};
 const char* toString(TerrainKind kind);
 
 struct FlatTerrainOptions {
-  double height_m = 0.0;  ///< ground plane height in world [m]
+  double height_m = 0.0;  ///< floor plane height in world [m]
 };
 
-/// How the feet touch the ground. Only the kinds listed here are implemented.
+/// A rigid board lying on the floor, axis-aligned with the world.
+struct PlankOptions {
+  double thickness_m = 0.02;  ///< board thickness: its top is floor + thickness [m]
+  double x_min_m = -1.0;      ///< rear end in world x [m]
+  double x_max_m = 0.25;      ///< front end in world x [m]; PlankToGravel: where the gravel starts
+  double y_min_m = -0.5;      ///< [m]
+  double y_max_m = 0.5;       ///< [m]
+};
+
+/// A bed of rounded stones on the floor, as a MuJoCo height field over a rectangle of the
+/// floor. Stones are ellipsoids of random horizontal diameter in [stone_diameter_min_m,
+/// stone_diameter_max_m], piled several layers deep at random places; the surface is the
+/// top of the pile (see sim/world/terrain.cpp). Same options and seed -> the same terrain,
+/// bit for bit; another seed -> other stones.
+struct GravelOptions {
+  uint64_t seed = 1;
+  double x_min_m = -0.5;  ///< patch rectangle in world [m]
+  double x_max_m = 1.0;
+  double y_min_m = -0.5;
+  double y_max_m = 0.5;
+  double cell_m = 0.0025;  ///< height-field grid spacing [m] (<= 3 mm for 10 mm stones)
+  double stone_diameter_min_m = 0.010;
+  double stone_diameter_max_m = 0.020;
+  /// Mean surface height above the floor [m]. With PlankToGravel the default equals the
+  /// default plank thickness: the board's top and the gravel's mean level match.
+  double mean_height_m = 0.02;
+  /// Spread of the stones' top heights (uniform, peak to peak) [m]; with the valleys
+  /// between stones it gives the bed's relief (about 10 mm peak to valley under a sole with
+  /// the defaults, see docs/simulation.md).
+  double top_spread_m = 0.004;
+  /// Stone count = coverage * patch area / mean stone footprint (layers of the pile).
+  double coverage = 3.0;
+  /// Cells with x below this are a flat bed at mean_height_m (a levelled start area);
+  /// -infinity (the default): gravel everywhere, as in the paper.
+  double flat_until_x_m = -std::numeric_limits<double>::infinity();
+};
+
+/// How the feet touch the ground.
 enum class SoleKind {
   /// The foot's own URDF collision box, rigid; contact softness only from MuJoCo's
   /// constraint solver (solref below), i.e. a flat rigid sole.
   RigidFootBox,
+  /// A compliant layer of thickness SoftSoleOptions::thickness_m under the sole frame: a
+  /// grid of pads, each a small body on a slide joint along the sole normal with a spring
+  /// and a damper (a Winkler foundation calibrated from E, the thickness and the sole
+  /// rectangle) and its own collision sphere. The sole frame stays where the URDF puts it
+  /// (the rigid foot's bottom face); the unloaded contact surface is thickness_m below it.
+  SoftPads,
 };
 const char* toString(SoleKind kind);
+
+/// The soft sole (SoleKind::SoftPads). Defaults: the paper's foam (VI: E = 0.32 MPa,
+/// nu = 0.31) in a 30 mm layer, 8 x 5 pads over RobotDescription::sole's rectangle.
+struct SoftSoleOptions {
+  double young_modulus_Pa = 0.32e6;
+  double poisson_ratio = 0.31;
+  double thickness_m = 0.03;  ///< unloaded thickness h [m]
+  int pads_x = 8;             ///< pads along the sole's x (length)
+  int pads_y = 5;             ///< pads along the sole's y (width)
+  /// Radius of each pad's collision sphere [m]; <= 0: 0.4 x the smaller pad pitch.
+  double pad_radius_m = 0.0;
+  /// Kelvin-Voigt loss model: each pad's damper is c = retardation_time_s * k_pad, i.e. a
+  /// loss factor eta = omega * retardation_time_s at angular frequency omega.
+  double retardation_time_s = 0.01;
+  /// Mass of all the pads of one sole [kg], taken out of the foot link's mass.
+  double pads_mass_kg = 0.1;
+  /// Each pad's slide-joint armature [kg]: inertia of the pad mode that does not weigh.
+  /// < 0 (default): chosen so that sqrt(k_pad / (m_pad + armature)) * timestep = pad_omega_dt.
+  double pad_armature_kg = -1.0;
+  double pad_omega_dt = 0.25;      ///< target of the automatic armature [-]
+  double max_pad_omega_dt = 0.5;   ///< buildWorld() rejects pads stepped coarser than this [-]
+  /// Pad-ground contact: MuJoCo's constraint impedance (solimp dmin = dmax) and time constant
+  /// (<= 0: two physics steps, MuJoCo's minimum). Both make the contact much stiffer than a
+  /// pad so that the sole's compliance is the calibrated spring (docs/simulation.md).
+  double contact_impedance = 0.99;
+  double contact_timeconst_s = 0.0;
+};
+
+/// What the simulated sole really is, computed from the pad layout (or the analytic block
+/// for comparison). Moments and rotations about the sole frame's axes through the pads'
+/// centroid (the sole frame origin for a centred grid). All zero for a rigid sole.
+struct SoleModel {
+  double vertical_N_per_m = 0.0;  ///< sum of the pad springs
+  double roll_Nm_per_rad = 0.0;   ///< about the sole x axis: sum k_i y_i^2
+  double pitch_Nm_per_rad = 0.0;  ///< about the sole y axis: sum k_i x_i^2
+  /// The continuum block: E A / h, E l w^3 / (12 h), E w l^3 / (12 h), G A / h.
+  double analytic_vertical_N_per_m = 0.0;
+  double analytic_roll_Nm_per_rad = 0.0;
+  double analytic_pitch_Nm_per_rad = 0.0;
+  double analytic_shear_N_per_m = 0.0;  ///< not modelled: pads are rigid in shear
+  double thickness_m = 0.0;             ///< unloaded contact surface below the sole frame [m]
+  int num_pads = 0;
+  double pad_stiffness_N_per_m = 0.0;  ///< largest pad spring
+  double pad_damping_Ns_per_m = 0.0;   ///< of that pad
+  double pad_mass_kg = 0.0;
+  double pad_armature_kg = 0.0;
+  double pad_natural_frequency_Hz = 0.0;  ///< sqrt(k / (m + armature)) / 2 pi, stiffest pad
+  double pad_omega_dt = 0.0;              ///< sqrt(k / (m + armature)) * timestep
+  double pad_damping_ratio = 0.0;         ///< c / (2 sqrt(k (m + armature)))
+};
+
+/// One pad of a soft sole, in its sole frame.
+struct SolePad {
+  double x_m = 0.0;  ///< pad centre in the sole frame [m]
+  double y_m = 0.0;
+  double area_m2 = 0.0;  ///< tributary area [m^2]
+  double stiffness_N_per_m = 0.0;
+  double damping_Ns_per_m = 0.0;
+  std::string body;   ///< MuJoCo names (set by buildWorld)
+  std::string joint;  ///< slide joint along the sole normal: q > 0 is compression [m]
+  std::string geom;
+};
+
+/// The pad grid of one sole: pads_x * pads_y equal cells over the rectangle, one pad at
+/// each cell centre carrying its cell (tributary area A_i, spring E A_i / h, damper
+/// retardation_time_s E A_i / h). Throws std::invalid_argument on bad options.
+std::vector<SolePad> layoutSolePads(const SoleGeometry& sole, const SoftSoleOptions& options);
+
+/// The stiffness of a pad layout (vertical, roll, pitch about the pads' centroid) beside the
+/// continuum block's, and the pad mode at the given physics step.
+SoleModel computeSoleModel(const SoleGeometry& sole, const SoftSoleOptions& options,
+                           const std::vector<SolePad>& pads, double timestep_s);
+
+/// A generated gravel bed: heights on a regular grid, row-major, row = y, column = x.
+struct GravelField {
+  int nrow = 0;  ///< along y
+  int ncol = 0;  ///< along x
+  double x_min_m = 0.0;
+  double y_min_m = 0.0;
+  double cell_x_m = 0.0;
+  double cell_y_m = 0.0;
+  std::vector<double> height_m;  ///< surface height above the floor [m], nrow * ncol
+  int num_stones = 0;
+  /// Height at (x, y) in the field's frame, interpolated on the triangles MuJoCo collides
+  /// with; NaN outside the grid.
+  double heightAt(double x_m, double y_m) const;
+};
+
+/// Generates the bed (deterministic in options.seed). Throws std::invalid_argument on bad options.
+GravelField generateGravel(const GravelOptions& options);
 
 /// MuJoCo integrator (see sim/world/world.cpp for the trade-off).
 enum class Integrator {
@@ -70,9 +215,13 @@ struct WorldOptions {
   double gravity_mps2 = 9.81;
   TerrainKind terrain = TerrainKind::Flat;
   FlatTerrainOptions flat;
+  PlankOptions plank;    ///< TerrainKind::Plank, PlankToGravel
+  GravelOptions gravel;  ///< TerrainKind::Gravel, PlankToGravel
   SoleKind sole = SoleKind::RigidFootBox;
-  /// Time constant of MuJoCo's contact spring-damper for rigid contacts [s] (solref[0]).
-  /// MuJoCo needs at least 2 physics steps; the builder uses max(this, 2 * timestep_s).
+  SoftSoleOptions soft_sole;  ///< SoleKind::SoftPads
+  /// Time constant of MuJoCo's contact spring-damper for rigid contacts [s] (solref[0]):
+  /// the rigid foot box and the terrain. MuJoCo needs at least 2 physics steps; the builder
+  /// uses max(this, 2 * timestep_s).
   double rigid_contact_timeconst_s = 0.005;
   /// Constraint solver iterations per step (Newton converges in a few; this bounds it).
   int solver_iterations = 50;
@@ -108,6 +257,18 @@ struct WorldModel {
   std::array<double, 2> mass_below_ft_kg{{0.0, 0.0}};
   int njmax = 0;    ///< constraint rows the model was sized for
   int nconmax = 0;  ///< contacts the model was sized for
+  /// The sole each foot really has (per Side index); zeros for SoleKind::RigidFootBox.
+  std::array<SoleModel, 2> sole_model{};
+  /// The pads of each soft sole, in sole-frame coordinates with their MuJoCo names (empty
+  /// for a rigid sole).
+  std::array<std::vector<SolePad>, 2> sole_pads;
+  /// Unloaded distance from the sole frame down to the contact surface, per Side index [m]
+  /// (0 for a rigid sole). A robot standing unloaded has its sole frames this high above
+  /// the ground.
+  std::array<double, 2> sole_thickness_m{{0.0, 0.0}};
+  /// The gravel bed (TerrainKind::Gravel, PlankToGravel), copied into mjModel::hfield_data
+  /// by finishLoadedModel(); empty otherwise.
+  GravelField gravel;
 };
 
 // Contact filter bits: a contact exists when (a.contype & b.conaffinity) or
@@ -126,7 +287,10 @@ std::string imuGyroSensorName(const std::string& imu_frame);
 std::string imuAccelSensorName(const std::string& imu_frame);
 inline constexpr const char* kComPosSensorName = "robot_com_pos";  ///< subtreecom of root
 inline constexpr const char* kComVelSensorName = "robot_com_vel";  ///< subtreelinvel of root
-inline constexpr const char* kGroundGeomName = "ground";
+inline constexpr const char* kGroundGeomName = "ground";     ///< the floor plane
+inline constexpr const char* kPlankGeomName = "plank";       ///< the board (box)
+inline constexpr const char* kGravelGeomName = "gravel";     ///< the bed (hfield geom)
+inline constexpr const char* kGravelHfieldName = "gravel_hfield";
 
 /// Parses desc.urdf_path and writes the MJCF. Throws std::invalid_argument /
 /// std::runtime_error with one line naming the file and what is wrong (unreadable URDF,
@@ -139,8 +303,15 @@ WorldModel buildWorld(const RobotDescription& desc, const WorldOptions& options)
 /// read from XML. Throws std::runtime_error naming what does not match.
 void finishLoadedModel(const WorldModel& world, mjModel* model);
 
-/// Height of the ground surface below (x, y) in world [m].
+/// Height of the ground surface below (x, y) in world [m]: the highest of the floor, the
+/// plank and the gravel bed there (the bed as MuJoCo's triangulated height field).
 double groundHeightAt(const WorldModel& world, double x_world, double y_world);
+
+/// Replaces MuJoCo's sphere-vs-height-field collision (mjCOLLISIONFUNC, public in MuJoCo
+/// 2.2's mujoco.h) by an exact closest-point one that makes one or two contacts per sphere
+/// instead of one per triangle prism (see sim/world/terrain.cpp). Process-wide; called by
+/// finishLoadedModel() for worlds with a gravel bed. Idempotent.
+void installSphereHfieldCollision();
 
 /// Same, from URDF text already in memory (urdf_name is used in messages only).
 WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,

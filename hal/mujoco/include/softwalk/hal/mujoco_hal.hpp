@@ -37,11 +37,36 @@
 
 namespace softwalk::hal {
 
+/// Optional sensor imperfections, all off (zero) by default. White noise is Gaussian with
+/// the given standard deviation, drawn afresh at every read(); biases are drawn once per
+/// sensor axis at configure() (Gaussian with the given standard deviation) and held. A
+/// seeded generator (restarted at every configure()) makes runs reproducible bit for bit.
+struct SensorNoiseOptions {
+  uint64_t seed = 0;
+  double joint_position_std_rad = 0.0;       ///< encoder noise
+  double joint_velocity_std_radps = 0.0;
+  double ft_force_std_N = 0.0;               ///< per axis, sensor frame
+  double ft_torque_std_Nm = 0.0;
+  double ft_force_bias_std_N = 0.0;          ///< per sensor and axis, held
+  double ft_torque_bias_std_Nm = 0.0;
+  double imu_gyro_std_radps = 0.0;           ///< per axis, IMU frame
+  double imu_gyro_bias_std_radps = 0.0;      ///< per axis, held
+  double imu_orientation_std_rad = 0.0;      ///< small random rotation about each IMU axis
+  double imu_accel_std_mps2 = 0.0;
+  bool enabled() const {
+    return joint_position_std_rad > 0 || joint_velocity_std_radps > 0 || ft_force_std_N > 0 ||
+           ft_torque_std_Nm > 0 || ft_force_bias_std_N > 0 || ft_torque_bias_std_Nm > 0 ||
+           imu_gyro_std_radps > 0 || imu_gyro_bias_std_radps > 0 || imu_orientation_std_rad > 0 ||
+           imu_accel_std_mps2 > 0;
+  }
+};
+
 struct MujocoHalOptions {
   RobotDescription robot;
   sim::WorldOptions world;  ///< world.timestep_s is the physics step
   /// DampedHold stiffness as a fraction of each joint's servo kp.
   double damped_hold_kp_fraction = 0.1;
+  SensorNoiseOptions noise;  ///< off by default
 };
 
 /// What the simulator knows and a real robot would not: for the harness and for tests,
@@ -59,6 +84,12 @@ struct SimGroundTruth {
   /// frame, exerted by the ground on the foot [N].
   std::array<Eigen::Vector3d, 2> contact_force_world{{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
   std::array<int, 2> contact_count{{0, 0}};
+  /// Soft soles (sim::SoleKind::SoftPads), per Side index; zeros for rigid soles. Mean and
+  /// largest compression of the pads [m] (slide joint q, > 0 compressed), and how many pads
+  /// touch the ground.
+  std::array<double, 2> sole_mean_compression_m{{0.0, 0.0}};
+  std::array<double, 2> sole_max_compression_m{{0.0, 0.0}};
+  std::array<int, 2> pads_in_contact{{0, 0}};
 };
 
 class MujocoHal final : public RobotHal {
@@ -94,8 +125,10 @@ class MujocoHal final : public RobotHal {
   /// initial position), zero velocities. Only while Inactive (after configure(), before
   /// activate()).
   HalStatus setInitialState(const Eigen::Isometry3d& base_pose_world, const Eigen::VectorXd& q);
-  /// Same, then moves the base vertically so that the lower sole frame is at the ground
-  /// height, using MuJoCo's own forward kinematics.
+  /// Same, then moves the base vertically so that the lower foot just touches the ground
+  /// under it, using MuJoCo's own forward kinematics: the highest point of the terrain under
+  /// each sole's contact points (the rigid sole's rectangle, or the unloaded pads, which are
+  /// WorldModel::sole_thickness_m below the sole frame) meets that point.
   HalStatus setInitialStateOnGround(const Eigen::Isometry3d& base_pose_world,
                                     const Eigen::VectorXd& q);
   /// Fills `out` from the current simulation state (no allocation).
@@ -182,6 +215,24 @@ class MujocoHal final : public RobotHal {
   int root_dof_adr_ = 0;
   std::array<int, 2> sole_site_{{-1, -1}};
   std::vector<int> geom_side_;  ///< per geom: Side index of the foot it belongs to, or -1
+  std::vector<char> geom_is_pad_;  ///< per geom: a soft-sole pad
+  std::array<std::vector<int>, 2> pad_qpos_adr_;  ///< per Side index
+
+  /// Seeded Gaussian noise (SplitMix64 + Box-Muller: the same numbers on every platform).
+  class NoiseSource {
+   public:
+    void reset(uint64_t seed) { state_ = seed; has_spare_ = false; }
+    double gaussian(double std_dev);
+
+   private:
+    uint64_t state_ = 0;
+    bool has_spare_ = false;
+    double spare_ = 0.0;
+  };
+  NoiseSource noise_;
+  std::vector<Eigen::Vector3d> ft_force_bias_;   ///< per HalDescription F/T sensor
+  std::vector<Eigen::Vector3d> ft_torque_bias_;
+  Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
   ServoMode applied_mode_ = ServoMode::Off;
   int bad_qacc_count_ = 0;
 };
