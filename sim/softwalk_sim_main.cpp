@@ -7,6 +7,7 @@
 
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
+#include "softwalk/geometry2d.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
 #include "softwalk/kinematics.hpp"
 
@@ -33,6 +34,7 @@ struct Options {
   unsigned long long seed = 0;
   std::string summary;
   bool quiet = false;
+  bool open_loop = false;
 };
 
 double tiltDeg(const Eigen::Matrix3d& R_world_base) {
@@ -56,6 +58,67 @@ Eigen::Isometry3d baseOnGround(const softwalk::KinematicModel& model,
   return base;
 }
 
+/// Whether the ZMP lies in the support area of the feet the reference has on the ground.
+bool zmpInSupport(const softwalk::ControllerTelemetry& tel, const softwalk::EstimatorOutput& est,
+                  const softwalk::SoleGeometry& sole) {
+  namespace g2 = softwalk::geometry2d;
+  g2::ConvexPolygon support;
+  for (softwalk::Side s : softwalk::kSides) {
+    if (!softwalk::inContact(tel.reference.phase, s)) continue;
+    const Eigen::Isometry3d& X = est[s].sole_pose_world;
+    const double yaw = std::atan2(X.linear()(1, 0), X.linear()(0, 0));
+    const auto rect = g2::makeRectangle(X.translation().head<2>(), yaw, sole.half_length_m, sole.half_width_m);
+    support = support.empty() ? rect : g2::convexHull(support, rect);
+  }
+  return g2::contains(support, est.zmp_world.head<2>(), 1e-3);
+}
+
+/// Running statistics of the walk for the summary.
+struct WalkMetrics {
+  double com_error_sq_sum = 0.0;
+  double zmp_error_sq_sum = 0.0;
+  long long samples = 0;
+  long long zmp_outside_ticks = 0;
+
+  double comRms() const { return samples ? std::sqrt(com_error_sq_sum / samples) : 0.0; }
+  double zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
+};
+
+/// The simulated world of a scenario. Everything random in it derives from the seed.
+softwalk::sim::WorldOptions worldOptions(const softwalk::Scenario& sc, unsigned long long seed) {
+  namespace sim = softwalk::sim;
+  sim::WorldOptions w;
+  w.timestep_s = sc.timing.physics_step_s;
+  switch (sc.terrain.kind) {
+    case softwalk::TerrainKind::Flat: w.terrain = sim::TerrainKind::Flat; break;
+    case softwalk::TerrainKind::Plank: w.terrain = sim::TerrainKind::Plank; break;
+    case softwalk::TerrainKind::Gravel: w.terrain = sim::TerrainKind::Gravel; break;
+    case softwalk::TerrainKind::PlankToGravel: w.terrain = sim::TerrainKind::PlankToGravel; break;
+  }
+  const softwalk::TerrainConfig& t = sc.terrain;
+  w.plank.thickness_m = t.plank_thickness_m;
+  w.plank.x_min_m = t.plank_x_min_m;
+  w.plank.x_max_m = t.plank_x_max_m;
+  w.gravel.seed = seed + 1;  // any seed, 0 included, gives a valid stone bed
+  w.gravel.x_min_m = t.gravel_x_min_m;
+  w.gravel.x_max_m = t.gravel_x_max_m;
+  w.gravel.y_min_m = t.gravel_y_min_m;
+  w.gravel.y_max_m = t.gravel_y_max_m;
+  w.gravel.stone_diameter_min_m = t.stone_diameter_min_m;
+  w.gravel.stone_diameter_max_m = t.stone_diameter_max_m;
+  w.gravel.mean_height_m = t.gravel_mean_height_m;
+  w.gravel.top_spread_m = t.gravel_top_spread_m;
+  if (sc.soles.kind == softwalk::SoleKind::Soft) {
+    w.sole = sim::SoleKind::SoftPads;
+    w.soft_sole.young_modulus_Pa = sc.soles.young_modulus_Pa;
+    w.soft_sole.poisson_ratio = sc.soles.poisson_ratio;
+    w.soft_sole.thickness_m = sc.soles.thickness_m;
+    w.soft_sole.pads_x = sc.soles.pads_x;
+    w.soft_sole.pads_y = sc.soles.pads_y;
+  }
+  return w;
+}
+
 int fail(const std::string& message, int code) {
   std::cerr << "softwalk-sim: " << message << "\n";
   return code;
@@ -73,6 +136,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", opt.seed, "Seed for everything random in the scenario")
       ->capture_default_str();
   app.add_option("--summary", opt.summary, "Write the run summary as JSON to FILE ('-' for stdout)");
+  app.add_flag("--open-loop", opt.open_loop,
+               "Stabilizer off: WPG references straight to the whole-body kinematics (the "
+               "paper's baseline)");
   app.add_flag("--quiet,-q", opt.quiet, "No progress output");
   try {
     app.parse(argc, argv);
@@ -96,25 +162,16 @@ int main(int argc, char** argv) {
   try {
     model = std::make_unique<softwalk::KinematicModel>(
         softwalk::KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
-    softwalk::ControllerConfig cc;
-    cc.control_period_s = scenario.timing.control_period_s;
-    cc.posture_transition_s = scenario.task.posture_transition_s;
+    softwalk::ControllerConfig cc = scenario.controller;
+    if (opt.open_loop) cc.stabilizer_enabled = false;
     controller.init(*model, scenario.robot, cc);
-    for (const std::string* frame :
-         {&scenario.robot.sole_frames.left, &scenario.robot.sole_frames.right,
-          &scenario.robot.ft_sensor_frames.left, &scenario.robot.ft_sensor_frames.right,
-          &scenario.robot.imu_frame, &scenario.robot.torso_frame}) {
-      if (model->frameIndex(*frame) < 0) {
-        throw std::invalid_argument("frame '" + *frame + "' is not in the URDF");
-      }
-    }
   } catch (const std::exception& e) {
     return fail(scenario.robot.urdf_path + ": " + e.what(), kExitUsage);
   }
 
   softwalk::hal::MujocoHalOptions hal_options;
   hal_options.robot = scenario.robot;
-  hal_options.world.timestep_s = scenario.timing.physics_step_s;
+  hal_options.world = worldOptions(scenario, opt.seed);
   softwalk::hal::MujocoHal hal(hal_options);
 
   softwalk::hal::HalDescription desc;
@@ -129,7 +186,9 @@ int main(int argc, char** argv) {
     return fail(std::string("HAL configure: ") + hal.lastError(), kExitUsage);
   }
   const Eigen::VectorXd q0 = controller.halfSitting();
-  if (hal.setInitialState(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
+  // Feet centred on the origin, the lower foot's contact points (pads or sole) on the
+  // terrain under them.
+  if (hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
     return fail(std::string("HAL initial state: ") + hal.lastError(), kExitFailed);
   }
   if (hal.activate() != HalStatus::Ok) {
@@ -149,6 +208,9 @@ int main(int argc, char** argv) {
   tick_us.reserve(static_cast<size_t>(num_ticks));
 
   softwalk::hal::SimGroundTruth truth;
+  hal.groundTruth(truth);
+  const Eigen::Vector3d com_start = truth.com_pos_world;
+  WalkMetrics metrics;
   bool fell = false;
   bool hal_failed = false;
   std::string failure;
@@ -174,6 +236,17 @@ int main(int argc, char** argv) {
     ++ticks_done;
 
     hal.groundTruth(truth);
+    const softwalk::ControllerTelemetry& tel = controller.telemetry();
+    if (tel.state == softwalk::ControllerState::Walking) {
+      // Measured = the simulator's true COM (what the robot did, not what the estimator
+      // thinks it did); the ZMP is the one measured by the F/T sensors.
+      metrics.com_error_sq_sum +=
+          (truth.com_pos_world.head<2>() - tel.reference.com_pos_world.head<2>()).squaredNorm();
+      metrics.zmp_error_sq_sum +=
+          (controller.estimate().zmp_world.head<2>() - tel.reference.zmp_world).squaredNorm();
+      ++metrics.samples;
+      if (!zmpInSupport(tel, controller.estimate(), scenario.robot.sole)) ++metrics.zmp_outside_ticks;
+    }
     const double tilt = tiltDeg(truth.base_pose_world.linear());
     max_tilt = std::max(max_tilt, tilt);
     if (tilt > scenario.fall.max_tilt_deg || truth.com_pos_world.z() < scenario.fall.min_com_height_m) {
@@ -191,7 +264,16 @@ int main(int argc, char** argv) {
   hal.deactivate();
 
   const double sim_s = ticks_done * dt;
-  const bool completed = !fell && !hal_failed && ticks_done == num_ticks;
+  const softwalk::ControllerTelemetry& tel = controller.telemetry();
+  const bool walk_done = !scenario.controller.walk.enabled || tel.walk_finished;
+  const bool failsafe = controller.state() == softwalk::ControllerState::Failsafe;
+  if (failure.empty() && failsafe) {
+    failure = std::string("controller failsafe: ") + softwalk::toString(tel.safety_event);
+  }
+  if (failure.empty() && !walk_done && ticks_done == num_ticks) {
+    failure = "the walk did not finish within duration_s";
+  }
+  const bool completed = !fell && !hal_failed && !failsafe && walk_done && ticks_done == num_ticks;
   std::vector<double> sorted = tick_us;
   std::sort(sorted.begin(), sorted.end());
   const double tick_median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
@@ -205,7 +287,23 @@ int main(int argc, char** argv) {
   summary.set("sim_time_s", sim_s);
   summary.set("wall_time_s", wall_s);
   summary.set("realtime_factor", wall_s > 0 ? sim_s / wall_s : 0.0);
+  summary.set("steps_completed", tel.steps_completed);
+  summary.set("distance_m", (truth.com_pos_world - com_start).head<2>().norm());
+  summary.set("com_error_rms_m", metrics.comRms());
+  summary.set("zmp_error_rms_m", metrics.zmpRms());
   summary.set("max_tilt_deg", max_tilt);
+  summary.set("zmp_outside_support_s", metrics.zmp_outside_ticks * dt);
+  summary.set("stabilizer", scenario.controller.stabilizer_enabled && !opt.open_loop);
+  summary.set("terrain", softwalk::toString(scenario.terrain.kind));
+  summary.set("soles", softwalk::toString(scenario.soles.kind));
+  if (scenario.soles.kind == softwalk::SoleKind::Soft) {
+    // The soles the simulator really has (per foot, from the pad layout).
+    const auto& sole = hal.world().sole_model[0];
+    summary.setObject("sole_model", {{"vertical_N_per_m", sole.vertical_N_per_m},
+                                     {"roll_Nm_per_rad", sole.roll_Nm_per_rad},
+                                     {"pitch_Nm_per_rad", sole.pitch_Nm_per_rad},
+                                     {"thickness_m", scenario.soles.thickness_m}});
+  }
   summary.set("tick_time_median_us", tick_median);
   summary.set("tick_time_max_us", tick_max);
   summary.set("final_state", softwalk::toString(controller.state()));

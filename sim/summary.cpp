@@ -56,6 +56,17 @@ void JsonSummary::set(const std::string& key, double value) {
   setRaw(key, buf);
 }
 
+void JsonSummary::setObject(const std::string& key,
+                            const std::vector<std::pair<std::string, double>>& fields) {
+  std::string json = "{";
+  for (size_t i = 0; i < fields.size(); ++i) {
+    char buf[64];
+    std::snprintf(buf, sizeof(buf), "%.10g", fields[i].second);
+    json += (i ? ", " : "") + quote(fields[i].first) + ": " + (std::isfinite(fields[i].second) ? buf : "null");
+  }
+  setRaw(key, json + "}");
+}
+
 void JsonSummary::set(const std::string& key, long long value) { setRaw(key, std::to_string(value)); }
 
 void JsonSummary::set(const std::string& key, bool value) { setRaw(key, value ? "true" : "false"); }

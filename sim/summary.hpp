@@ -16,6 +16,8 @@ class JsonSummary {
   void set(const std::string& key, long long value);
   void set(const std::string& key, int value) { set(key, static_cast<long long>(value)); }
   void set(const std::string& key, bool value);
+  /// A nested object of numbers, e.g. "sole_model": {"vertical_N_per_m": 3.1e5, ...}.
+  void setObject(const std::string& key, const std::vector<std::pair<std::string, double>>& fields);
 
   std::string toString() const;
   /// Writes to `path` ("-" for stdout). Returns false with `error` set on failure.

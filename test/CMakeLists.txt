@@ -32,7 +32,7 @@ file(GLOB SOFTWALK_ALLOC_TESTS CONFIGURE_DEPENDS alloc/*.cpp)
 if(SOFTWALK_ALLOC_TESTS)
   add_executable(softwalk_alloc_tests ${SOFTWALK_ALLOC_TESTS})
   target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_core softwalk_config
-    GTest::gtest_main softwalk_warnings)
+    softwalk_hal_mujoco softwalk_sim GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_alloc_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
@@ -54,7 +54,7 @@ if(SOFTWALK_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB SOFTWALK_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   add_executable(softwalk-bench ${SOFTWALK_BENCH_SOURCES})
-  target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config benchmark::benchmark
-    softwalk_warnings)
+  target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config softwalk_hal_mujoco
+    softwalk_sim benchmark::benchmark softwalk_warnings)
   target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
 endif()

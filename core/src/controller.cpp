@@ -1,17 +1,60 @@
 #include "softwalk/controller.hpp"
 
+#include "softwalk/geometry2d.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 namespace softwalk {
 
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+Eigen::Isometry3d poseFromFoot(const FootPose& foot) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(foot.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = foot.position_world;
+  return X;
+}
+
+double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+/// The admittance offset delta = [P, Theta] (sole frame) as a transform in the sole frame.
+Eigen::Isometry3d offsetTransform(const SoleOffset6d& delta) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const Eigen::Vector3d theta = delta.tail<3>();
+  const double angle = theta.norm();
+  if (angle > 1e-12) X.linear() = Eigen::AngleAxisd(angle, theta / angle).toRotationMatrix();
+  X.translation() = delta.head<3>();
+  return X;
+}
+
+double tiltDeg(const Eigen::Matrix3d& R_world_base) {
+  return std::acos(std::clamp(R_world_base(2, 2), -1.0, 1.0)) * kRadToDeg;
+}
+
+}  // namespace
+
 const char* toString(ControllerState state) {
   switch (state) {
     case ControllerState::Init: return "init";
     case ControllerState::HalfSitting: return "half_sitting";
     case ControllerState::Standing: return "standing";
+    case ControllerState::Walking: return "walking";
     case ControllerState::Stopped: return "stopped";
+    case ControllerState::Failsafe: return "failsafe";
+  }
+  return "unknown";
+}
+
+const char* toString(SafetyEvent event) {
+  switch (event) {
+    case SafetyEvent::None: return "none";
+    case SafetyEvent::Tilt: return "tilt";
+    case SafetyEvent::ComOutsideSupport: return "com_outside_support";
+    case SafetyEvent::InvalidState: return "invalid_state";
   }
   return "unknown";
 }
@@ -43,22 +86,243 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
   for (const auto& leg : robot.leg_joints) {
     for (const auto& name : leg) {
       if (model.jointIndex(name) < 0) {
-        throw std::invalid_argument("leg joint '" + name + "' is not in the URDF " +
-                                    robot.urdf_path);
+        throw std::invalid_argument("leg joint '" + name + "' is not in the URDF " + robot.urdf_path);
       }
     }
   }
+  for (const std::string* frame : {&robot.sole_frames.left, &robot.sole_frames.right,
+                                   &robot.ft_sensor_frames.left, &robot.ft_sensor_frames.right,
+                                   &robot.imu_frame, &robot.torso_frame}) {
+    if (model.frameIndex(*frame) < 0) {
+      throw std::invalid_argument("frame '" + *frame + "' is not in the URDF " + robot.urdf_path);
+    }
+  }
+  model_ = &model;
+  robot_ = robot;
   config_ = config;
   q_half_sitting_ = halfSittingPosture(model, robot);
   q_start_ = q_half_sitting_;
   q_target_ = q_half_sitting_;
+
+  // The nominal stance: half-sitting with the feet's midpoint at the world origin and the
+  // soles on z = 0. The world frame of the controller is this stance's frame.
+  kin_.emplace(model);
+  forwardKinematics(model, *kin_, Eigen::Isometry3d::Identity(), q_half_sitting_);
+  const Eigen::Vector3d left0 = framePose(*kin_, model.frameIndex(robot.sole_frames.left)).translation();
+  const Eigen::Vector3d right0 = framePose(*kin_, model.frameIndex(robot.sole_frames.right)).translation();
+  Eigen::Isometry3d base0 = Eigen::Isometry3d::Identity();
+  base0.translation() = -Eigen::Vector3d(0.5 * (left0.x() + right0.x()), 0.5 * (left0.y() + right0.y()),
+                                         std::min(left0.z(), right0.z()));
+  forwardKinematics(model, *kin_, base0, q_half_sitting_);
+  const Eigen::Isometry3d left_sole = framePose(*kin_, model.frameIndex(robot.sole_frames.left));
+  const Eigen::Isometry3d right_sole = framePose(*kin_, model.frameIndex(robot.sole_frames.right));
+  const double com_height = centerOfMass(*kin_).z() - 0.5 * (left_sole.translation().z() +
+                                                             right_sole.translation().z());
+  ik_base_world_ = base0;
+  // The torso's half-sitting attitude (HRP-4 leans its chest forward): the whole-body
+  // kinematics keeps the torso at that attitude above an upright pelvis.
+  torso_in_upright_ = framePose(*kin_, model.frameIndex(robot.torso_frame)).linear();
+
+  // z_c of the LIPM is the robot's own half-sitting COM height above its soles.
+  config_.wpg.com_height_m = com_height;
+  config_.wpg.dt_s = config.control_period_s;
+  config_.stabilizer.zmp_com.com_height_m = com_height;
+  for (auto& pole : config_.stabilizer.zmp_com.poles) {
+    if (std::isnan(pole.real())) {
+      pole = {-std::sqrt(config_.stabilizer.distribution.gravity_mps2 / com_height), 0.0};
+    }
+  }
+  config_.stabilizer.zmp_com.dt_s = config.control_period_s;
+  config_.stabilizer.admittance.dt_s = config.control_period_s;
+  config_.stabilizer.mass_kg = model.totalMass();
+  config_.stabilizer.admittance.nominal_force_z_N =
+      0.5 * model.totalMass() * config_.stabilizer.distribution.gravity_mps2;  // paper VI
+  config_.stabilizer.distribution.sole_half_length_m = robot.sole.half_length_m;
+  config_.stabilizer.distribution.sole_half_width_m = robot.sole.half_width_m;
+  config_.ik.dt_s = config.control_period_s;
+  config_.estimator.control_period_s = config.control_period_s;
+
+  InitialStance stance;
+  stance.feet[static_cast<size_t>(index(Side::Left))] = {left_sole.translation(), yawOf(left_sole.linear())};
+  stance.feet[static_cast<size_t>(index(Side::Right))] = {right_sole.translation(), yawOf(right_sole.linear())};
+
+  estimator_.init(model, robot, config_.estimator, left_sole, right_sole);
+  wpg_.init(config_.wpg, stance, 0.0);
+  stabilizer_.init(config_.stabilizer);
+  ik_.init(model, robot, config_.ik);
+
+  // The walk, in the nominal stance's frame; streamed into the WPG when walking starts.
+  walk_plan_local_ = FootstepPlan{};
+  walk_plan_local_.initial = stance;
+  if (config_.walk.enabled) {
+    walk_plan_local_ =
+        config_.walk.footsteps.empty()
+            ? makeFootstepPlan(stance, config_.walk.parameters)
+            : makeFootstepPlan(stance, config_.walk.footsteps, FootstepFrame::InitialStance,
+                               config_.walk.parameters.ssp_duration_s,
+                               config_.walk.parameters.dsp_duration_s);
+    validateFootstepPlan(walk_plan_local_);
+  }
+
   state_ = ControllerState::Init;
+  safety_event_ = SafetyEvent::None;
   tick_ = 0;
+  time_s_ = 0.0;
   phase_time_s_ = 0.0;
+  invalid_ticks_ = 0;
+  next_step_ = 0;
+  expected_phase_ = StancePhase::DoubleSupport;
+  telemetry_ = ControllerTelemetry{};
+  telemetry_.reference = wpg_.last();
+}
+
+void Controller::stop() {
+  if (state_ != ControllerState::Failsafe) state_ = ControllerState::Stopped;
+}
+
+void Controller::enterStanding() {
+  // The WPG starts at rest over the feet where the estimator sees them.
+  const EstimatorOutput& est = estimator_.output();
+  InitialStance stance;
+  for (Side s : kSides) {
+    const Eigen::Isometry3d& X = est[s].sole_pose_world;
+    stance.feet[static_cast<size_t>(index(s))] = {X.translation(), yawOf(X.linear())};
+  }
+  wpg_.reset(stance, time_s_);
+  stabilizer_.reset();
+  ik_base_world_ = est.base_pose_world;
+  state_ = ControllerState::Standing;
+  phase_time_s_ = 0.0;
+}
+
+void Controller::startWalking() {
+  // Map the walk from the nominal stance's frame onto the stance the WPG stands on now.
+  const WalkingReference& ref = wpg_.last();
+  const Eigen::Vector3d mid_now =
+      0.5 * (ref.feet[0].pose.position_world + ref.feet[1].pose.position_world);
+  const Eigen::Vector3d mid_plan = walk_plan_local_.initial.midpointWorld();
+  InitialStance now;
+  now.feet = {ref.feet[0].pose, ref.feet[1].pose};
+  const double yaw_now = now.headingYaw();  // circular mean: safe across +-pi
+  const double yaw_plan = walk_plan_local_.initial.headingYaw();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(yaw_now - yaw_plan, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (auto& step : walk_plan_local_.steps) {
+    step.touchdown.position_world = mid_now + R * (step.touchdown.position_world - mid_plan);
+    step.touchdown.yaw_rad += yaw_now - yaw_plan;
+  }
+  walk_plan_local_.initial.feet = {ref.feet[0].pose, ref.feet[1].pose};
+  next_step_ = 0;
+  state_ = ControllerState::Walking;
+  phase_time_s_ = 0.0;
+}
+
+bool Controller::checkSafety() {
+  const EstimatorOutput& est = estimator_.output();
+  if (!est.kinematics_valid) {
+    if (++invalid_ticks_ > config_.safety.max_invalid_ticks) {
+      safety_event_ = SafetyEvent::InvalidState;
+      return false;
+    }
+  } else {
+    invalid_ticks_ = 0;
+  }
+  const double tilt = tiltDeg(est.base_pose_world.linear());
+  telemetry_.tilt_deg = tilt;
+  if (tilt > config_.safety.max_tilt_deg) {
+    safety_event_ = SafetyEvent::Tilt;
+    return false;
+  }
+  // COM ground projection against the support hull of the feet the WPG has on the ground.
+  const WalkingReference& ref = wpg_.last();
+  geometry2d::ConvexPolygon support;
+  for (Side s : kSides) {
+    const auto i = static_cast<size_t>(index(s));
+    if (!inContact(ref.phase, s)) continue;
+    const Eigen::Isometry3d& X = est.foot[i].sole_pose_world;
+    const auto sole = geometry2d::makeRectangle(X.translation().head<2>(), yawOf(X.linear()),
+                                                robot_.sole.half_length_m, robot_.sole.half_width_m);
+    support = support.empty() ? sole : geometry2d::convexHull(support, sole);
+  }
+  bool inside = false;
+  const Eigen::Vector2d com = est.com_pos_world.head<2>();
+  const Eigen::Vector2d nearest = geometry2d::nearestPoint(support, com, &inside);
+  telemetry_.com_support_distance_m = inside ? -0.0 : (com - nearest).norm();
+  if (!inside && telemetry_.com_support_distance_m > config_.safety.com_support_margin_m) {
+    safety_event_ = SafetyEvent::ComOutsideSupport;
+    return false;
+  }
+  return true;
+}
+
+void Controller::balance() {
+  const EstimatorOutput& est = estimator_.output();
+  const WalkingReference& ref = wpg_.update();
+  expected_phase_ = ref.phase;
+  telemetry_.reference = ref;
+
+  // Terrain-blind and position-controlled: a foot on the ground is where it landed (the
+  // estimator's anchor), not where it was planned. Commanding the plan instead makes the
+  // legs fight the contacts and the less loaded foot slides.
+  for (Side s : kSides) {
+    const auto i = static_cast<size_t>(index(s));
+    const FootEstimate& f = est.foot[i];
+    contact_pose_world_[i] = (ref.feet[i].in_contact && f.anchor) ? f.anchor_pose_world
+                                                                  : poseFromFoot(ref.feet[i].pose);
+  }
+
+  StabilizerOutput stab_out;
+  telemetry_.stabilizer_active = config_.stabilizer_enabled;
+  if (config_.stabilizer_enabled) {
+    StabilizerInput in;
+    in.phase = ref.phase;
+    in.desired.com_pos_world = ref.com_pos_world.head<2>();
+    in.desired.com_vel_world = ref.com_vel_world.head<2>();
+    in.desired.zmp_pos_world = ref.zmp_world;
+    in.measured.com_pos_world = est.com_pos_world.head<2>();
+    in.measured.com_vel_world = est.com_vel_world.head<2>();
+    in.measured.zmp_pos_world = est.zmp_world.head<2>();
+    in.com_pos_world = est.com_pos_world;
+    for (Side s : kSides) {
+      const auto i = static_cast<size_t>(index(s));
+      const Eigen::Isometry3d& contact = contact_pose_world_[i];
+      in.feet[i] = {contact.translation().head<2>(), yawOf(contact.linear())};
+      const FootEstimate& f = est.foot[i];
+      SoleWrench6d& mu = in.mu_measured_sole[i];
+      mu.head<3>() = f.force_sole;
+      mu(SoleRow::kCopX) = f.cop_sole.x();
+      mu(SoleRow::kCopY) = f.cop_sole.y();
+      // Torsion about the vertical through the CoP (eq. 13's Gamma_z).
+      mu(SoleRow::kTorsionZ) =
+          f.moment_sole.z() - (f.cop_sole.x() * f.force_sole.y() - f.cop_sole.y() * f.force_sole.x());
+    }
+    stabilizer_.update(in, stab_out, telemetry_.stabilizer);
+  }
+
+  WholeBodyIkTargets targets;
+  for (Side s : kSides) {
+    const auto i = static_cast<size_t>(index(s));
+    Eigen::Isometry3d X = contact_pose_world_[i];
+    if (config_.stabilizer_enabled) X = X * offsetTransform(stab_out.offset_sole[i]);
+    targets.sole_pose_world[i] = X;
+    targets.in_contact[i] = ref.feet[i].in_contact;
+    telemetry_.sole_target_world[i] = X;
+  }
+  targets.com_pos_world = ref.com_pos_world;
+  const Eigen::Matrix3d upright = uprightOrientationBetween(
+      targets.sole_pose_world[static_cast<size_t>(index(Side::Left))].linear(),
+      targets.sole_pose_world[static_cast<size_t>(index(Side::Right))].linear());
+  targets.torso_orientation_world = upright * torso_in_upright_;
+  targets.pelvis_orientation_world = upright;
+  targets.posture = &q_half_sitting_;
+  telemetry_.ik = ik_.solve(targets, ik_base_world_, q_target_);
 }
 
 void Controller::update(const hal::RobotState& state, hal::JointCommand& command) {
   const double dt = config_.control_period_s;
+  if (state_ != ControllerState::Init) {
+    estimator_.update(state, expected_phase_);
+  }
   switch (state_) {
     case ControllerState::Init:
       // Start the ramp from where the robot is, joint by joint; a joint without a valid
@@ -68,6 +332,7 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
                         std::isfinite(state.joint_position(j));
         q_start_(j) = ok ? state.joint_position(j) : q_half_sitting_(j);
       }
+      estimator_.update(state, expected_phase_);
       phase_time_s_ = 0.0;
       state_ = ControllerState::HalfSitting;
       [[fallthrough]];
@@ -78,21 +343,59 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
       // Minimum-jerk blend: zero velocity and acceleration at both ends.
       const double blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
       q_target_ = q_start_ + blend * (q_half_sitting_ - q_start_);
-      if (s >= 1.0) state_ = ControllerState::Standing;
+      if (s >= 1.0) enterStanding();
       break;
     }
     case ControllerState::Standing:
-      q_target_ = q_half_sitting_;
+      phase_time_s_ += dt;
+      if (!checkSafety()) {
+        state_ = ControllerState::Failsafe;
+        break;
+      }
+      balance();
+      if (config_.walk.enabled && next_step_ == 0 && walk_plan_local_.steps.size() > 0 &&
+          telemetry_.steps_completed == 0 && phase_time_s_ >= config_.walk.stand_before_s) {
+        startWalking();
+      }
       break;
+    case ControllerState::Walking: {
+      phase_time_s_ += dt;
+      if (!checkSafety()) {
+        state_ = ControllerState::Failsafe;
+        break;
+      }
+      // Stream the plan into the WPG's queue as room frees up.
+      const int total = static_cast<int>(walk_plan_local_.steps.size());
+      while (next_step_ < total &&
+             wpg_.appendFootstep(walk_plan_local_.steps[static_cast<size_t>(next_step_)])) {
+        ++next_step_;
+      }
+      balance();
+      const WalkingReference& ref = wpg_.last();
+      telemetry_.steps_completed = next_step_ - ref.pending_steps;
+      if (next_step_ == total && ref.finished) {
+        telemetry_.walk_finished = true;
+        state_ = ControllerState::Standing;
+        phase_time_s_ = 0.0;
+      }
+      break;
+    }
     case ControllerState::Stopped:
+    case ControllerState::Failsafe:
       break;
   }
+
   command.stamp_ns = state.stamp_ns;
-  command.mode = hal::ServoMode::Position;
+  command.mode = state_ == ControllerState::Failsafe ? hal::ServoMode::DampedHold
+                                                     : hal::ServoMode::Position;
   command.position = q_target_;
   command.velocity_ff.setZero();
   command.torque_ff.setZero();
+  time_s_ += dt;
   ++tick_;
+  telemetry_.tick = tick_;
+  telemetry_.state = state_;
+  telemetry_.safety_event = safety_event_;
 }
 
 }  // namespace softwalk

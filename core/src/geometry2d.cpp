@@ -159,5 +159,52 @@ ConvexPolygon intersect(const ConvexPolygon& subject, const ConvexPolygon& clipp
   return out;
 }
 
+
+ConvexPolygon convexHull(const Eigen::Vector2d* points, int count) {
+  std::array<Eigen::Vector2d, kMaxPolygonVertices> p{};
+  const int n = count < kMaxPolygonVertices ? count : kMaxPolygonVertices;
+  for (int i = 0; i < n; ++i) p[static_cast<std::size_t>(i)] = points[i];
+  // Insertion sort by (x, y): n is tiny and this never allocates.
+  for (int i = 1; i < n; ++i) {
+    const Eigen::Vector2d v = p[static_cast<std::size_t>(i)];
+    int j = i - 1;
+    while (j >= 0 && (p[static_cast<std::size_t>(j)].x() > v.x() ||
+                      (p[static_cast<std::size_t>(j)].x() == v.x() && p[static_cast<std::size_t>(j)].y() > v.y()))) {
+      p[static_cast<std::size_t>(j + 1)] = p[static_cast<std::size_t>(j)];
+      --j;
+    }
+    p[static_cast<std::size_t>(j + 1)] = v;
+  }
+  ConvexPolygon hull;
+  if (n < 3) {
+    for (int i = 0; i < n; ++i) hull.push(p[static_cast<std::size_t>(i)]);
+    return hull;
+  }
+  std::array<Eigen::Vector2d, 2 * kMaxPolygonVertices> h{};
+  int k = 0;
+  for (int i = 0; i < n; ++i) {  // lower hull
+    while (k >= 2 && cross(h[static_cast<std::size_t>(k - 1)] - h[static_cast<std::size_t>(k - 2)],
+                           p[static_cast<std::size_t>(i)] - h[static_cast<std::size_t>(k - 2)]) <= 0.0)
+      --k;
+    h[static_cast<std::size_t>(k++)] = p[static_cast<std::size_t>(i)];
+  }
+  for (int i = n - 2, lower = k + 1; i >= 0; --i) {  // upper hull
+    while (k >= lower && cross(h[static_cast<std::size_t>(k - 1)] - h[static_cast<std::size_t>(k - 2)],
+                               p[static_cast<std::size_t>(i)] - h[static_cast<std::size_t>(k - 2)]) <= 0.0)
+      --k;
+    h[static_cast<std::size_t>(k++)] = p[static_cast<std::size_t>(i)];
+  }
+  for (int i = 0; i < k - 1; ++i) hull.push(h[static_cast<std::size_t>(i)]);
+  return hull;
+}
+
+ConvexPolygon convexHull(const ConvexPolygon& a, const ConvexPolygon& b) {
+  std::array<Eigen::Vector2d, kMaxPolygonVertices> pts{};
+  int n = 0;
+  for (int i = 0; i < a.size && n < kMaxPolygonVertices; ++i) pts[static_cast<std::size_t>(n++)] = a[i];
+  for (int i = 0; i < b.size && n < kMaxPolygonVertices; ++i) pts[static_cast<std::size_t>(n++)] = b[i];
+  return convexHull(pts.data(), n);
+}
+
 }  // namespace geometry2d
 }  // namespace softwalk

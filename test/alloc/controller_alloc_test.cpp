@@ -1,8 +1,11 @@
-// The real-time paths allocate nothing once initialised: 10,000 updates each.
+// The controller's tick allocates nothing once initialised: the full pipeline (estimator,
+// WPG, stabilizer, whole-body kinematics, safety) for 10,000 ticks of HRP-4 standing and
+// walking in MuJoCo. Only controller.update() is counted, not the simulator.
 #include "alloc_counter.hpp"
 
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
+#include "softwalk/hal/mujoco_hal.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <gtest/gtest.h>
@@ -10,54 +13,54 @@
 namespace softwalk::test {
 namespace {
 
-constexpr int kUpdates = 10000;
+constexpr int kTicks = 10000;
 
-struct Hrp4 {
-  RobotDescription robot = loadRobotDescription(std::string(SOFTWALK_CONFIG_DIR) + "/robots/hrp4/robot.yaml");
-  KinematicModel model = KinematicModel::fromUrdfFile(robot.urdf_path, robot.base_link);
-};
-
-TEST(Allocations, ControllerUpdate) {
-  Hrp4 hrp4;
+TEST(Allocations, ControllerTickStandingAndWalking) {
+  Scenario scenario = loadScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
+  scenario.controller.walk.parameters.num_steps = 18;  // walking for most of the 50 s
+  scenario.controller.walk.parameters.ssp_duration_s = 1.0;
+  scenario.controller.walk.parameters.dsp_duration_s = 0.5;
+  const KinematicModel model = KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link);
   Controller controller;
-  ControllerConfig config;
-  config.posture_transition_s = 1.0;
-  controller.init(hrp4.model, hrp4.robot, config);
+  controller.init(model, scenario.robot, scenario.controller);
+
+  hal::MujocoHalOptions options;
+  options.robot = scenario.robot;
+  options.world.timestep_s = scenario.timing.physics_step_s;
+  hal::MujocoHal hal(options);
+  hal::HalDescription desc;
+  desc.joint_names = model.jointNames();
+  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
+  desc.imu_frame = scenario.robot.imu_frame;
+  desc.control_period_s = scenario.timing.control_period_s;
+  ASSERT_EQ(hal.init(desc), hal::HalStatus::Ok) << hal.lastError();
+  ASSERT_EQ(hal.configure(), hal::HalStatus::Ok) << hal.lastError();
+  ASSERT_EQ(hal.setInitialStateOnGround(Eigen::Isometry3d::Identity(), controller.halfSitting()),
+            hal::HalStatus::Ok)
+      << hal.lastError();
+  ASSERT_EQ(hal.activate(), hal::HalStatus::Ok) << hal.lastError();
+
   hal::RobotState state;
-  state.resize(hrp4.model.numJoints(), 2);
-  state.joint_valid.setConstant(true);
-  hal::JointCommand command;
-  command.resize(hrp4.model.numJoints());
+  state.resize(model.numJoints(), 2);
+  hal::JointCommand command, applied;
+  command.resize(model.numJoints());
+  applied.resize(model.numJoints());
 
-  CountAllocations scope;
-  for (int k = 0; k < kUpdates; ++k) {
-    state.stamp_ns = k * 5'000'000LL;
-    controller.update(state, command);
+  std::size_t allocations = 0;
+  int walking_ticks = 0;
+  for (int k = 0; k < kTicks; ++k) {
+    ASSERT_EQ(hal.read(state), hal::HalStatus::Ok);
+    {
+      CountAllocations scope;
+      controller.update(state, command);
+      allocations += scope.count();
+    }
+    if (controller.state() == ControllerState::Walking) ++walking_ticks;
+    ASSERT_NE(hal.write(command, applied), hal::HalStatus::Error);
   }
-  EXPECT_EQ(scope.count(), 0u);
-  EXPECT_EQ(controller.state(), ControllerState::Standing);  // the ramp ran to its end
-}
-
-TEST(Allocations, ForwardKinematicsAndJacobians) {
-  Hrp4 hrp4;
-  KinematicData data(hrp4.model);
-  Eigen::VectorXd q = Eigen::VectorXd::Zero(hrp4.model.numJoints());
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, hrp4.model.nv());
-  Eigen::Matrix<double, 3, Eigen::Dynamic> Jcom(3, hrp4.model.nv());
-  const int sole = hrp4.model.frameIndex(hrp4.robot.sole_frames.left);
-  ASSERT_GE(sole, 0);
-  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-
-  CountAllocations scope;
-  for (int k = 0; k < kUpdates; ++k) {
-    q(k % q.size()) = 1e-4 * k;
-    base.translation().x() = 1e-3 * k;
-    forwardKinematics(hrp4.model, data, base, q);
-    frameJacobian(hrp4.model, data, sole, J);
-    comJacobian(hrp4.model, data, Jcom);
-  }
-  EXPECT_EQ(scope.count(), 0u);
-  EXPECT_TRUE(J.allFinite());
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_GT(walking_ticks, kTicks / 2) << "the count must cover walking, not only standing";
+  EXPECT_NE(controller.state(), ControllerState::Failsafe);
 }
 
 }  // namespace

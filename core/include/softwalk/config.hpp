@@ -4,6 +4,7 @@
 // Executables print that line and exit with code 2.
 #pragma once
 
+#include "softwalk/controller.hpp"
 #include "softwalk/robot_description.hpp"
 
 #include <stdexcept>
@@ -32,20 +33,46 @@ struct FallDetectionConfig {
   double min_com_height_m = 0.45;  ///< COM height above the ground
 };
 
-enum class TerrainKind { Flat };
+enum class TerrainKind { Flat, Plank, Gravel, PlankToGravel };
 const char* toString(TerrainKind kind);
 
+/// The ground (the simulator's terrain; the controller is terrain-blind). Defaults: the
+/// simulator's (sim/include/softwalk/sim/world.hpp, docs/simulation.md).
 struct TerrainConfig {
   TerrainKind kind = TerrainKind::Flat;
+  double plank_thickness_m = 0.02;
+  double plank_x_min_m = -1.0;
+  double plank_x_max_m = 0.25;   ///< plank_to_gravel: where the gravel starts
+  double gravel_x_min_m = -0.5;
+  double gravel_x_max_m = 1.0;
+  double gravel_y_min_m = -0.5;
+  double gravel_y_max_m = 0.5;
+  double stone_diameter_min_m = 0.010;
+  double stone_diameter_max_m = 0.020;
+  double gravel_mean_height_m = 0.02;
+  double gravel_top_spread_m = 0.004;
 };
 
-enum class TaskKind { Stand };
+enum class TaskKind { Stand, Walk };
 const char* toString(TaskKind kind);
 
 struct TaskConfig {
   TaskKind kind = TaskKind::Stand;
   /// Time to move from the initial posture to half-sitting [s] (0 when starting in it).
   double posture_transition_s = 1.0;
+};
+
+/// The soles under the feet, for the simulator and the controller's stiffness model.
+enum class SoleKind { Rigid, Soft };
+const char* toString(SoleKind kind);
+
+struct SoleMaterialConfig {
+  SoleKind kind = SoleKind::Rigid;
+  double young_modulus_Pa = 0.32e6;  ///< paper VI foam
+  double poisson_ratio = 0.31;       ///< paper VI foam
+  double thickness_m = 0.03;
+  int pads_x = 8;                    ///< simulated pad grid along the sole's length
+  int pads_y = 5;                    ///< and across its width
 };
 
 /// A simulation scenario: robot, world, task, duration (config/scenarios/*.yaml).
@@ -58,6 +85,10 @@ struct Scenario {
   TerrainConfig terrain;
   TaskConfig task;
   FallDetectionConfig fall;
+  SoleMaterialConfig soles;
+  /// Everything the controller is built with (gains, walk plan, safety); the timing and
+  /// the sole model above are copied into it by loadScenario().
+  ControllerConfig controller;
 };
 
 Scenario loadScenario(const std::string& path);

@@ -88,5 +88,12 @@ ConvexPolygon clipHalfPlane(const ConvexPolygon& polygon, const Eigen::Vector2d&
 /// Intersection of two convex polygons (`subject` clipped by every edge of `clipper`).
 ConvexPolygon intersect(const ConvexPolygon& subject, const ConvexPolygon& clipper);
 
+/// Convex hull (counter-clockwise) of up to kMaxPolygonVertices points, by Andrew's
+/// monotone chain; collinear points on the hull are dropped. Extra points are ignored.
+ConvexPolygon convexHull(const Eigen::Vector2d* points, int count);
+
+/// Hull of two polygons (e.g. the support area of two feet).
+ConvexPolygon convexHull(const ConvexPolygon& a, const ConvexPolygon& b);
+
 }  // namespace geometry2d
 }  // namespace softwalk

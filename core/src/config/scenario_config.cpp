@@ -2,12 +2,78 @@
 #include "yaml_reader.hpp"
 
 #include <cmath>
+#include <complex>
 
 namespace softwalk {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// One pole: a number, the string "-omega" (minus the LIPM's natural frequency, resolved
+// once z_c is known: marked here by NaN real part), or [re, im] for a complex pole.
+std::complex<double> readPole(config::YamlReader& r, const std::string& key, const YAML::Node& n,
+                              size_t i) {
+  const std::string where = key + "[" + std::to_string(i) + "]";
+  if (n.IsScalar()) {
+    if (n.Scalar() == "-omega") return kOmegaPole;
+    try {
+      return {n.as<double>(), 0.0};
+    } catch (const YAML::Exception&) {
+    }
+  } else if (n.IsSequence() && n.size() == 2) {
+    try {
+      return {n[0].as<double>(), n[1].as<double>()};
+    } catch (const YAML::Exception&) {
+    }
+  }
+  r.fail(where, "a number, \"-omega\", or [re, im]", n.IsScalar() ? "\"" + n.Scalar() + "\"" : "a list");
+}
+
+void readZmpCom(config::YamlReader r, ZmpComTrackingConfig& c) {
+  // Paper VI: (-4, -4, -3, -omega); "-omega" is resolved by the controller once it knows
+  // the robot's COM height (kOmegaPole).
+  c.poles = {std::complex<double>(-4.0), std::complex<double>(-4.0), std::complex<double>(-3.0),
+             kOmegaPole};
+  if (r.has("poles")) {
+    const auto nodes = r.getList("poles");
+    if (nodes.size() != 4) r.fail("poles", "a list of 4 poles", std::to_string(nodes.size()) + " poles");
+    for (size_t i = 0; i < 4; ++i) c.poles[i] = readPole(r, "poles", nodes[i], i);
+  }
+  c.zmp_lag_s = r.getDouble("zmp_lag_s", 0.11, 1e-3, 1.0);
+  const std::string anti_windup = r.getChoice("anti_windup", {"sliding_window", "clamp"}, "sliding_window");
+  c.anti_windup = anti_windup == "clamp" ? ZmpComAntiWindup::Clamp : ZmpComAntiWindup::SlidingWindow;
+  c.window_s = r.getDouble("window_s", 0.4, 0.005, 10.0);
+  c.max_window_s = std::max(2.0, c.window_s);
+  c.integral_limit_m_s = r.getDouble("integral_limit_m_s", std::numeric_limits<double>::infinity(), 0.0,
+                                     std::numeric_limits<double>::infinity());
+  r.finish();
+}
+
+void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
+  c.decay_rate_per_s = r.getDouble("decay_rate_per_s", 50.0, 0.0, 1000.0);
+  c.kf_double_support_min = r.getDouble("kf_dsp_min", 0.5, 0.01, 10.0);
+  c.kf_double_support_max = r.getDouble("kf_dsp_max", 1.5, 0.01, 10.0);
+  if (c.kf_double_support_max < c.kf_double_support_min) {
+    r.fail("kf_dsp_max", "a value >= kf_dsp_min", std::to_string(c.kf_double_support_max));
+  }
+  c.kf_single_support = r.getDouble("kf_ssp", 0.9, 0.01, 10.0);
+  c.max_position_offset_m = r.getDouble("max_position_offset_m", 0.03, 0.0, 0.2);
+  c.max_angle_offset_rad = r.getDouble("max_angle_offset_rad", 0.2, 0.0, 1.0);
+  c.max_position_rate_m_per_s = r.getDouble("max_position_rate_m_per_s", 0.1, 0.0, 2.0);
+  c.max_angle_rate_rad_per_s = r.getDouble("max_angle_rate_rad_per_s", 1.0, 0.0, 10.0);
+  c.swing_return_time_s = r.getDouble("swing_return_time_s", 0.1, 1e-3, 10.0);
+  r.finish();
+}
+
+}  // namespace
 
 const char* toString(TerrainKind kind) {
   switch (kind) {
     case TerrainKind::Flat: return "flat";
+    case TerrainKind::Plank: return "plank";
+    case TerrainKind::Gravel: return "gravel";
+    case TerrainKind::PlankToGravel: return "plank_to_gravel";
   }
   return "unknown";
 }
@@ -15,6 +81,15 @@ const char* toString(TerrainKind kind) {
 const char* toString(TaskKind kind) {
   switch (kind) {
     case TaskKind::Stand: return "stand";
+    case TaskKind::Walk: return "walk";
+  }
+  return "unknown";
+}
+
+const char* toString(SoleKind kind) {
+  switch (kind) {
+    case SoleKind::Rigid: return "rigid";
+    case SoleKind::Soft: return "soft";
   }
   return "unknown";
 }
@@ -46,15 +121,101 @@ Scenario loadScenario(const std::string& path) {
   timing.finish();
 
   auto terrain = root.optionalChild("terrain");
-  terrain.getChoice("kind", {"flat"}, "flat");
-  s.terrain.kind = TerrainKind::Flat;
+  const std::string kind = terrain.getChoice("kind", {"flat", "plank", "gravel", "plank_to_gravel"}, "flat");
+  s.terrain.kind = kind == "plank"             ? TerrainKind::Plank
+                   : kind == "gravel"          ? TerrainKind::Gravel
+                   : kind == "plank_to_gravel" ? TerrainKind::PlankToGravel
+                                               : TerrainKind::Flat;
+  TerrainConfig& t = s.terrain;
+  auto plank = terrain.optionalChild("plank");
+  t.plank_thickness_m = plank.getDouble("thickness_m", t.plank_thickness_m, 0.0, 0.2);
+  t.plank_x_min_m = plank.getDouble("x_min_m", t.plank_x_min_m, -100.0, 100.0);
+  t.plank_x_max_m = plank.getDouble("x_max_m", t.plank_x_max_m, -100.0, 100.0);
+  plank.finish();
+  auto gravel = terrain.optionalChild("gravel");
+  t.gravel_x_min_m = gravel.getDouble("x_min_m", t.gravel_x_min_m, -100.0, 100.0);
+  t.gravel_x_max_m = gravel.getDouble("x_max_m", t.gravel_x_max_m, -100.0, 100.0);
+  t.gravel_y_min_m = gravel.getDouble("y_min_m", t.gravel_y_min_m, -100.0, 100.0);
+  t.gravel_y_max_m = gravel.getDouble("y_max_m", t.gravel_y_max_m, -100.0, 100.0);
+  t.stone_diameter_min_m = gravel.getDouble("stone_diameter_min_m", t.stone_diameter_min_m, 0.002, 0.1);
+  t.stone_diameter_max_m = gravel.getDouble("stone_diameter_max_m", t.stone_diameter_max_m, 0.002, 0.1);
+  if (t.stone_diameter_max_m < t.stone_diameter_min_m) {
+    gravel.fail("stone_diameter_max_m", "a value >= stone_diameter_min_m", std::to_string(t.stone_diameter_max_m));
+  }
+  t.gravel_mean_height_m = gravel.getDouble("mean_height_m", t.gravel_mean_height_m, 0.0, 0.2);
+  t.gravel_top_spread_m = gravel.getDouble("top_spread_m", t.gravel_top_spread_m, 0.0, 0.05);
+  gravel.finish();
   terrain.finish();
 
+  auto soles = root.optionalChild("soles");
+  s.soles.kind = soles.getChoice("kind", {"rigid", "soft"}, "rigid") == "soft" ? SoleKind::Soft : SoleKind::Rigid;
+  s.soles.young_modulus_Pa = 1e6 * soles.getDouble("young_modulus_MPa", 0.32, 1e-3, 1e3);
+  s.soles.poisson_ratio = soles.getDouble("poisson_ratio", 0.31, 0.0, 0.499);
+  s.soles.thickness_m = soles.getDouble("thickness_m", 0.03, 1e-3, 0.1);
+  s.soles.pads_x = soles.getInt("pads_x", 8, 1, 40);
+  s.soles.pads_y = soles.getInt("pads_y", 5, 1, 40);
+  soles.finish();
+
+  ControllerConfig& cc = s.controller;
+  cc.control_period_s = s.timing.control_period_s;
+
   auto task = root.optionalChild("task");
-  task.getChoice("kind", {"stand"}, "stand");
-  s.task.kind = TaskKind::Stand;
+  s.task.kind = task.getChoice("kind", {"stand", "walk"}, "stand") == "walk" ? TaskKind::Walk : TaskKind::Stand;
   s.task.posture_transition_s = task.getDouble("posture_transition_s", 1.0, 0.0, 60.0);
+  cc.posture_transition_s = s.task.posture_transition_s;
+  cc.walk.stand_before_s = task.getDouble("stand_before_walk_s", 1.0, 0.0, 60.0);
   task.finish();
+
+  if (s.task.kind == TaskKind::Walk) {
+    auto walk = root.child("walk");
+    cc.walk.enabled = true;
+    FootstepPlanParameters& p = cc.walk.parameters;
+    p.ssp_duration_s = walk.getDouble("ssp_s", 1.0, 0.05, 10.0);
+    p.dsp_duration_s = walk.getDouble("dsp_s", 0.2, 0.01, 10.0);
+    p.first_swing_side = walk.getChoice("first_foot", {"left", "right"}, "right") == "left" ? Side::Left : Side::Right;
+    cc.wpg.swing.apex_height_m = walk.getDouble("swing_height_m", 0.04, 0.0, 0.3);
+    if (walk.has("footsteps")) {
+      for (auto step : walk.getMappingList("footsteps")) {
+        FootstepSpec spec;
+        spec.side = step.getChoice("side", {"left", "right"}, "right") == "left" ? Side::Left : Side::Right;
+        spec.x_m = step.getDouble("x_m", -10.0, 10.0);
+        spec.y_m = step.getDouble("y_m", -10.0, 10.0);
+        spec.yaw_rad = step.getDouble("yaw_deg", 0.0, -180.0, 180.0) * kPi / 180.0;
+        if (step.has("ssp_s")) spec.ssp_duration_s = step.getDouble("ssp_s", 0.05, 10.0);
+        if (step.has("dsp_s")) spec.dsp_duration_s = step.getDouble("dsp_s", 0.01, 10.0);
+        step.finish();
+        cc.walk.footsteps.push_back(spec);
+      }
+    } else {
+      p.num_steps = walk.getInt("steps", 4, 1, 1000);
+      p.step_length_m = walk.getDouble("step_length_m", 0.05, -0.5, 0.5);
+      p.step_width_m = walk.getDouble("step_width_m", 0.16, 0.05, 0.5);
+      p.close_feet_at_end = walk.getBool("close_feet_at_end", true);
+    }
+    walk.finish();
+  }
+
+  auto controller = root.optionalChild("controller");
+  cc.stabilizer_enabled = controller.getBool("stabilizer", true);
+  readZmpCom(controller.optionalChild("zmp_com"), cc.stabilizer.zmp_com);
+  readAdmittance(controller.optionalChild("admittance"), cc.stabilizer.admittance);
+  auto distribution = controller.optionalChild("distribution");
+  cc.stabilizer.distribution.sole_margin_m = distribution.getDouble("sole_margin_m", 0.005, 0.0, 0.05);
+  distribution.finish();
+  auto safety = controller.optionalChild("safety");
+  cc.safety.max_tilt_deg = safety.getDouble("max_tilt_deg", 25.0, 1.0, 90.0);
+  cc.safety.com_support_margin_m = safety.getDouble("com_support_margin_m", 0.08, 0.0, 1.0);
+  safety.finish();
+  controller.finish();
+
+  // The admittance's stiffness model is the analytic block of the sole the scenario
+  // wears (DESIGN.md section 3); identified values replace it when given.
+  SoleElasticBlock& block = cc.stabilizer.admittance.elastic;
+  block.young_modulus_Pa = s.soles.young_modulus_Pa;
+  block.poisson_ratio = s.soles.poisson_ratio;
+  block.thickness_m = s.soles.thickness_m;
+  block.length_m = 2.0 * s.robot.sole.half_length_m;
+  block.width_m = 2.0 * s.robot.sole.half_width_m;
 
   auto fall = root.optionalChild("fall_detection");
   s.fall.max_tilt_deg = fall.getDouble("max_tilt_deg", 30.0, 1.0, 90.0);

@@ -180,6 +180,29 @@ std::vector<std::string> YamlReader::getStringList(const std::string& key) {
   return out;
 }
 
+std::vector<YamlReader> YamlReader::getMappingList(const std::string& key) {
+  const YAML::Node n = at(key, true);
+  if (!n.IsSequence()) fail(key, "a list of mappings", describe(n));
+  std::vector<YamlReader> out;
+  for (size_t i = 0; i < n.size(); ++i) {
+    const YAML::Node item = n[i];
+    const std::string path = keyPath(key) + "[" + std::to_string(i) + "]";
+    if (!item.IsMap()) {
+      throw ConfigError(location(item) + ": " + path + ": expected a mapping, got " + describe(item));
+    }
+    out.emplace_back(item, file_, path);
+  }
+  return out;
+}
+
+std::vector<YAML::Node> YamlReader::getList(const std::string& key) {
+  const YAML::Node n = at(key, true);
+  if (!n.IsSequence()) fail(key, "a list", describe(n));
+  std::vector<YAML::Node> out;
+  for (const auto& item : n) out.push_back(item);
+  return out;
+}
+
 YamlReader YamlReader::child(const std::string& key) {
   const YAML::Node n = at(key, true);
   if (!n.IsMap()) fail(key, "a mapping", describe(n));

@@ -33,6 +33,11 @@ class YamlReader {
   std::string getChoice(const std::string& key, const std::vector<std::string>& choices,
                         const std::string& fallback);
   std::vector<std::string> getStringList(const std::string& key);
+  /// A list of mappings (e.g. footsteps); each element reads as a YamlReader whose keys
+  /// are reported as key[i].name.
+  std::vector<YamlReader> getMappingList(const std::string& key);
+  /// The raw elements of a list, for lists of mixed scalars and sequences (poles).
+  std::vector<YAML::Node> getList(const std::string& key);
   /// A nested mapping (required or optional: an absent optional one reads as empty).
   YamlReader child(const std::string& key);
   YamlReader optionalChild(const std::string& key);

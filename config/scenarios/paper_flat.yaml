@@ -1,0 +1,39 @@
+# The paper's experiment (section VI) on flat ground: 4 footsteps over 20 cm, SSP 1 s,
+# DSP 2 s, ZMP-COM poles (-4, -4, -3, -omega), T_p 0.11 s, anti-windup window 400 ms,
+# k_f saturated to [0.5, 1.5] in DSP and 0.9 in SSP, soft soles E = 0.32 MPa, nu = 0.31.
+name: paper_flat
+robot: ../robots/hrp4/robot.yaml
+duration_s: 22.0
+timing:
+  control_period_s: 0.005
+  physics_step_s: 0.001
+terrain:
+  kind: flat
+soles:
+  kind: soft
+  young_modulus_MPa: 0.32
+  poisson_ratio: 0.31
+  thickness_m: 0.03
+task:
+  kind: walk
+  posture_transition_s: 0.0
+  stand_before_walk_s: 1.0
+walk:
+  steps: 4
+  step_length_m: 0.0667     # footsteps land at x = 0.067, 0.133, 0.2, 0.2 (docs/walking_pattern.md)
+  step_width_m: 0.16
+  ssp_s: 1.0
+  dsp_s: 2.0
+  first_foot: right
+  swing_height_m: 0.04
+controller:
+  stabilizer: true
+  zmp_com:
+    poles: [-4, -4, -3, -omega]
+    zmp_lag_s: 0.11
+    window_s: 0.4
+  admittance:
+    decay_rate_per_s: 50
+    kf_dsp_min: 0.5
+    kf_dsp_max: 1.5
+    kf_ssp: 0.9
