@@ -33,6 +33,14 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_package(Java 11 REQUIRED COMPONENTS Development)
 include(UseJava)
 
+# The commit the binaries were built from, recorded in every log's metadata.
+execute_process(COMMAND git rev-parse --short=12 HEAD
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  OUTPUT_VARIABLE SOFTWALK_GIT_HASH OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SOFTWALK_GIT_HASH)
+  set(SOFTWALK_GIT_HASH "unknown")
+endif()
+
 # Where the build finds the repository's data (robots, scenarios) by default.
 set(SOFTWALK_SOURCE_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
 

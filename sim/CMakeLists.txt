@@ -11,10 +11,21 @@ target_link_libraries(softwalk_sim
   PUBLIC softwalk_core mujoco::mujoco
   PRIVATE urdfdom::urdfdom_model softwalk_warnings)
 
+# The simulator's LCM log writer and the validating log reader (tools use it too).
+if(TARGET softwalk_hal_mujoco)
+  add_library(softwalk_telemetry STATIC telemetry_log.cpp)
+  target_include_directories(softwalk_telemetry PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+  target_link_libraries(softwalk_telemetry
+    PUBLIC softwalk_core softwalk_hal_mujoco softwalk_lcmtypes
+    PRIVATE softwalk_warnings)
+  target_compile_definitions(softwalk_telemetry PUBLIC SOFTWALK_HAVE_TELEMETRY_LOG=1)
+endif()
+
 if(TARGET softwalk_hal_mujoco)
   add_executable(softwalk-sim softwalk_sim_main.cpp summary.cpp)
   target_link_libraries(softwalk-sim PRIVATE softwalk_sim softwalk_hal_mujoco softwalk_config
-    softwalk_core CLI11::CLI11 softwalk_warnings)
+    softwalk_core softwalk_telemetry CLI11::CLI11 softwalk_warnings)
   target_compile_definitions(softwalk-sim PRIVATE
-    SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+    SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
+    SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")
 endif()

@@ -4,6 +4,7 @@
 // Exit codes: 0 the scenario completed, 1 the run failed (the robot fell or the HAL
 // failed), 2 usage or configuration error.
 #include "summary.hpp"
+#include "telemetry_log.hpp"
 
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
@@ -17,6 +18,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -35,7 +38,16 @@ struct Options {
   std::string summary;
   bool quiet = false;
   bool open_loop = false;
+  std::string log;
+  bool log_timing = false;
 };
+
+std::string fileText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
 
 double tiltDeg(const Eigen::Matrix3d& R_world_base) {
   // Angle between the base z axis and the world vertical.
@@ -139,6 +151,11 @@ int main(int argc, char** argv) {
   app.add_flag("--open-loop", opt.open_loop,
                "Stabilizer off: WPG references straight to the whole-body kinematics (the "
                "paper's baseline)");
+  app.add_option("--log", opt.log,
+                 "Write the telemetry of every tick as an LCM event log to FILE (simulated time "
+                 "stamps; the same scenario and seed give the same file)");
+  app.add_flag("--log-timing", opt.log_timing,
+               "Also put the wall-clock tick durations in the log (then it is not reproducible)");
   app.add_flag("--quiet,-q", opt.quiet, "No progress output");
   try {
     app.parse(argc, argv);
@@ -172,6 +189,19 @@ int main(int argc, char** argv) {
   softwalk::hal::MujocoHalOptions hal_options;
   hal_options.robot = scenario.robot;
   hal_options.world = worldOptions(scenario, opt.seed);
+  const softwalk::SensorNoiseConfig& n = scenario.sensor_noise;
+  softwalk::hal::SensorNoiseOptions& noise = hal_options.noise;
+  noise.seed = opt.seed;
+  noise.joint_position_std_rad = n.joint_position_std_rad;
+  noise.joint_velocity_std_radps = n.joint_velocity_std_radps;
+  noise.ft_force_std_N = n.ft_force_std_N;
+  noise.ft_torque_std_Nm = n.ft_torque_std_Nm;
+  noise.ft_force_bias_std_N = n.ft_force_bias_std_N;
+  noise.ft_torque_bias_std_Nm = n.ft_torque_bias_std_Nm;
+  noise.imu_gyro_std_radps = n.imu_gyro_std_radps;
+  noise.imu_gyro_bias_std_radps = n.imu_gyro_bias_std_radps;
+  noise.imu_orientation_std_rad = n.imu_orientation_std_rad;
+  noise.imu_accel_std_mps2 = n.imu_accel_std_mps2;
   softwalk::hal::MujocoHal hal(hal_options);
 
   softwalk::hal::HalDescription desc;
@@ -211,6 +241,28 @@ int main(int argc, char** argv) {
   hal.groundTruth(truth);
   const Eigen::Vector3d com_start = truth.com_pos_world;
   WalkMetrics metrics;
+
+  softwalk::sim::TelemetryLog telemetry_log;
+  if (!opt.log.empty()) {
+    softwalk::sim::TelemetryLogMetadata meta;
+    meta.softwalk_version = SOFTWALK_VERSION;
+    meta.git_hash = SOFTWALK_GIT_HASH;
+    meta.scenario_name = scenario.name;
+    meta.config_text = "# " + opt.scenario + "\n" + fileText(opt.scenario) + "\n# robot\n" +
+                       fileText(scenario.robot_path) + (opt.open_loop ? "\n# --open-loop\n" : "");
+    meta.seed = static_cast<int64_t>(opt.seed);
+    meta.control_period_s = scenario.timing.control_period_s;
+    meta.sole = scenario.robot.sole;
+    meta.joint_names = model->jointNames();
+    meta.start_stamp_ns = truth.stamp_ns;
+    softwalk::sim::TelemetryLogOptions log_options;
+    log_options.record_tick_duration = opt.log_timing;
+    try {
+      telemetry_log.open(opt.log, meta, log_options);
+    } catch (const std::exception& e) {
+      return fail(e.what(), kExitUsage);
+    }
+  }
   bool fell = false;
   bool hal_failed = false;
   std::string failure;
@@ -237,6 +289,11 @@ int main(int argc, char** argv) {
 
     hal.groundTruth(truth);
     const softwalk::ControllerTelemetry& tel = controller.telemetry();
+    if (telemetry_log.isOpen() &&
+        !telemetry_log.record(tel.tick, state.stamp_ns, state, command, applied, tel,
+                              controller.estimate(), truth, tick_us.back())) {
+      return fail(telemetry_log.lastError(), kExitFailed);
+    }
     if (tel.state == softwalk::ControllerState::Walking) {
       // Measured = the simulator's true COM (what the robot did, not what the estimator
       // thinks it did); the ZMP is the one measured by the F/T sensors.

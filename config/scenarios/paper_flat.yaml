@@ -14,6 +14,16 @@ soles:
   young_modulus_MPa: 0.32
   poisson_ratio: 0.31
   thickness_m: 0.03
+sensor_noise:              # seeded by --seed; a small, realistic level
+  joint_position_std_rad: 0.0002
+  joint_velocity_std_radps: 0.005
+  ft_force_std_N: 1.0
+  ft_torque_std_Nm: 0.05
+  ft_force_bias_std_N: 2.0
+  ft_torque_bias_std_Nm: 0.1
+  imu_gyro_std_radps: 0.005
+  imu_orientation_std_rad: 0.002
+  imu_accel_std_mps2: 0.05
 task:
   kind: walk
   posture_transition_s: 0.0

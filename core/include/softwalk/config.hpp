@@ -75,10 +75,25 @@ struct SoleMaterialConfig {
   int pads_y = 5;                    ///< and across its width
 };
 
+/// Seeded sensor noise and bias in the simulator (all zero: off). The seed is --seed.
+struct SensorNoiseConfig {
+  double joint_position_std_rad = 0.0;
+  double joint_velocity_std_radps = 0.0;
+  double ft_force_std_N = 0.0;
+  double ft_torque_std_Nm = 0.0;
+  double ft_force_bias_std_N = 0.0;
+  double ft_torque_bias_std_Nm = 0.0;
+  double imu_gyro_std_radps = 0.0;
+  double imu_gyro_bias_std_radps = 0.0;
+  double imu_orientation_std_rad = 0.0;
+  double imu_accel_std_mps2 = 0.0;
+};
+
 /// A simulation scenario: robot, world, task, duration (config/scenarios/*.yaml).
 struct Scenario {
   std::string name;
-  std::string path;  ///< the file it was loaded from
+  std::string path;        ///< the file it was loaded from
+  std::string robot_path;  ///< the robot YAML it names
   RobotDescription robot;
   double duration_s = 10.0;
   TimingConfig timing;
@@ -86,6 +101,7 @@ struct Scenario {
   TaskConfig task;
   FallDetectionConfig fall;
   SoleMaterialConfig soles;
+  SensorNoiseConfig sensor_noise;
   /// Everything the controller is built with (gains, walk plan, safety); the timing and
   /// the sole model above are copied into it by loadScenario().
   ControllerConfig controller;

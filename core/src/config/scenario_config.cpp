@@ -107,6 +107,7 @@ Scenario loadScenario(const std::string& path) {
               "\"" + robot + "\" (" + robot_path + " does not exist)");
   }
   s.robot = loadRobotDescription(robot_path);
+  s.robot_path = robot_path;
   s.duration_s = root.getDouble("duration_s", 0.0, 3600.0);
 
   auto timing = root.optionalChild("timing");
@@ -155,6 +156,20 @@ Scenario loadScenario(const std::string& path) {
   s.soles.pads_x = soles.getInt("pads_x", 8, 1, 40);
   s.soles.pads_y = soles.getInt("pads_y", 5, 1, 40);
   soles.finish();
+
+  auto noise = root.optionalChild("sensor_noise");
+  SensorNoiseConfig& n = s.sensor_noise;
+  n.joint_position_std_rad = noise.getDouble("joint_position_std_rad", 0.0, 0.0, 0.1);
+  n.joint_velocity_std_radps = noise.getDouble("joint_velocity_std_radps", 0.0, 0.0, 1.0);
+  n.ft_force_std_N = noise.getDouble("ft_force_std_N", 0.0, 0.0, 100.0);
+  n.ft_torque_std_Nm = noise.getDouble("ft_torque_std_Nm", 0.0, 0.0, 10.0);
+  n.ft_force_bias_std_N = noise.getDouble("ft_force_bias_std_N", 0.0, 0.0, 100.0);
+  n.ft_torque_bias_std_Nm = noise.getDouble("ft_torque_bias_std_Nm", 0.0, 0.0, 10.0);
+  n.imu_gyro_std_radps = noise.getDouble("imu_gyro_std_radps", 0.0, 0.0, 1.0);
+  n.imu_gyro_bias_std_radps = noise.getDouble("imu_gyro_bias_std_radps", 0.0, 0.0, 1.0);
+  n.imu_orientation_std_rad = noise.getDouble("imu_orientation_std_rad", 0.0, 0.0, 0.1);
+  n.imu_accel_std_mps2 = noise.getDouble("imu_accel_std_mps2", 0.0, 0.0, 10.0);
+  noise.finish();
 
   ControllerConfig& cc = s.controller;
   cc.control_period_s = s.timing.control_period_s;

@@ -1,0 +1,131 @@
+// The controller's state machine without a simulator: the posture ramp, standing, and the
+// latched failsafe.
+#include "softwalk/config.hpp"
+#include "softwalk/controller.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace softwalk {
+namespace {
+
+struct Fixture {
+  Scenario scenario = loadScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
+  KinematicModel model = KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link);
+  hal::RobotState state;
+  hal::JointCommand command;
+
+  Fixture() {
+    state.resize(model.numJoints(), 2);
+    command.resize(model.numJoints());
+  }
+  // A robot standing still in posture q, upright, half its weight on each foot.
+  void standStill(const Eigen::VectorXd& q, int64_t stamp_ns) {
+    state.stamp_ns = stamp_ns;
+    state.joint_position = q;
+    state.joint_velocity.setZero();
+    state.joint_valid.setConstant(true);
+    state.joint_stamp_ns.setConstant(stamp_ns);
+    for (auto& ft : state.force_torque) {
+      ft.force_sensor = Eigen::Vector3d(0.0, 0.0, 0.5 * model.totalMass() * 9.81);
+      ft.torque_sensor.setZero();
+      ft.valid = true;
+      ft.stamp_ns = stamp_ns;
+    }
+    state.imu.orientation_world_imu = Eigen::Quaterniond::Identity();
+    state.imu.linear_acceleration_imu = Eigen::Vector3d(0.0, 0.0, 9.81);
+    state.imu.valid = true;
+    state.imu.stamp_ns = stamp_ns;
+  }
+};
+
+TEST(Controller, RejectsARobotDescriptionTheUrdfDoesNotMatch) {
+  Fixture f;
+  RobotDescription robot = f.scenario.robot;
+  robot.imu_frame = "no_such_frame";
+  Controller c;
+  EXPECT_THROW(c.init(f.model, robot, f.scenario.controller), std::invalid_argument);
+  robot = f.scenario.robot;
+  robot.leg_joints[0][2] = "NO_SUCH_JOINT";
+  EXPECT_THROW(c.init(f.model, robot, f.scenario.controller), std::invalid_argument);
+}
+
+TEST(Controller, RampsSmoothlyFromTheStartPostureToHalfSittingThenStands) {
+  Fixture f;
+  ControllerConfig config = f.scenario.controller;
+  config.posture_transition_s = 1.0;
+  config.walk.enabled = false;
+  Controller c;
+  c.init(f.model, f.scenario.robot, config);
+  const Eigen::VectorXd q0 = Eigen::VectorXd::Constant(f.model.numJoints(), 0.0).cwiseMax(f.model.jointLower());
+  Eigen::VectorXd last = q0;
+  double max_step = 0.0;
+  for (int k = 0; k < 200; ++k) {  // 1 s
+    f.standStill(k == 0 ? q0 : f.command.position, k * 5'000'000LL);
+    c.update(f.state, f.command);
+    max_step = std::max(max_step, (f.command.position - last).cwiseAbs().maxCoeff());
+    last = f.command.position;
+  }
+  EXPECT_EQ(c.state(), ControllerState::Standing);
+  EXPECT_LT((f.command.position - c.halfSitting()).cwiseAbs().maxCoeff(), 1e-9);
+  // Minimum-jerk over 1 s: the largest step is 1.875 * range * dt / T.
+  const double range = (c.halfSitting() - q0).cwiseAbs().maxCoeff();
+  EXPECT_LT(max_step, 1.9 * range * 0.005);
+  EXPECT_EQ(f.command.mode, hal::ServoMode::Position);
+}
+
+TEST(Controller, TiltTripsALatchedFailsafeWithDampedHold) {
+  Fixture f;
+  ControllerConfig config = f.scenario.controller;
+  config.posture_transition_s = 0.0;
+  config.walk.enabled = false;
+  Controller c;
+  c.init(f.model, f.scenario.robot, config);
+  int64_t t = 0;
+  for (int k = 0; k < 20; ++k, t += 5'000'000LL) {
+    f.standStill(c.halfSitting(), t);
+    c.update(f.state, f.command);
+  }
+  ASSERT_EQ(c.state(), ControllerState::Standing);
+  // The pelvis pitches 40 degrees: beyond safety.max_tilt_deg.
+  f.standStill(c.halfSitting(), t);
+  f.state.imu.orientation_world_imu = Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitY());
+  c.update(f.state, f.command);
+  EXPECT_EQ(c.state(), ControllerState::Failsafe);
+  EXPECT_EQ(c.telemetry().safety_event, SafetyEvent::Tilt);
+  EXPECT_EQ(f.command.mode, hal::ServoMode::DampedHold);
+  // Latched: upright again changes nothing.
+  for (int k = 0; k < 20; ++k) {
+    t += 5'000'000LL;
+    f.standStill(c.halfSitting(), t);
+    c.update(f.state, f.command);
+  }
+  EXPECT_EQ(c.state(), ControllerState::Failsafe);
+  EXPECT_EQ(f.command.mode, hal::ServoMode::DampedHold);
+}
+
+TEST(Controller, LostJointReadingsTripTheFailsafe) {
+  Fixture f;
+  ControllerConfig config = f.scenario.controller;
+  config.posture_transition_s = 0.0;
+  config.walk.enabled = false;
+  Controller c;
+  c.init(f.model, f.scenario.robot, config);
+  int64_t t = 0;
+  for (int k = 0; k < 10; ++k, t += 5'000'000LL) {
+    f.standStill(c.halfSitting(), t);
+    c.update(f.state, f.command);
+  }
+  for (int k = 0; k < config.safety.max_invalid_ticks + 5; ++k, t += 5'000'000LL) {
+    f.standStill(c.halfSitting(), t);
+    f.state.joint_valid.setConstant(false);
+    c.update(f.state, f.command);
+    EXPECT_TRUE(f.command.position.allFinite());
+  }
+  EXPECT_EQ(c.state(), ControllerState::Failsafe);
+  EXPECT_EQ(c.telemetry().safety_event, SafetyEvent::InvalidState);
+}
+
+}  // namespace
+}  // namespace softwalk
