@@ -16,7 +16,7 @@ if(SOFTWALK_SIM_TESTS)
   add_executable(softwalk_sim_tests ${SOFTWALK_SIM_TESTS})
   target_link_libraries(softwalk_sim_tests PRIVATE softwalk_core softwalk_config
     mujoco::mujoco GTest::gtest_main softwalk_warnings)
-  foreach(lib softwalk_sim softwalk_hal_mujoco)
+  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry)
     if(TARGET ${lib})
       target_link_libraries(softwalk_sim_tests PRIVATE ${lib})
     endif()

@@ -1,0 +1,1130 @@
+#include "telemetry_log.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <type_traits>
+
+namespace softwalk::sim {
+
+namespace {
+
+constexpr int kLeft = 0;
+constexpr int kRight = 1;
+
+// An LCM log event on disk: marker, event number, timestamp, channel length, data length,
+// channel, data (lcm eventlog format, big-endian).
+constexpr uint8_t kLcmEventMarker[4] = {0xED, 0xA1, 0xDA, 0x01};
+constexpr int64_t kEventHeaderBytes = 4 + 8 + 8 + 4 + 4;
+
+// Bounds of the metadata's arrays and strings (a reader refuses more before decoding).
+constexpr int32_t kMaxLogChannels = 256;
+constexpr int64_t kMaxNameBytes = 4096;            ///< joint, channel, type names, version
+constexpr int64_t kMaxConfigTextBytes = 16 << 20;  ///< the configuration text
+
+template <class Msg>
+std::string typeName() {
+  return std::string("softwalk_lcm.") + Msg::getTypeName();
+}
+
+const std::array<LogChannelInfo, kNumLogChannels>& channelTable() {
+  static const std::array<LogChannelInfo, kNumLogChannels> table = [] {
+    using namespace softwalk_lcm;
+    static const std::string names[] = {typeName<robot_state_t>(),    typeName<joint_command_t>(),
+                                        typeName<stabilizer_t>(),     typeName<controller_status_t>(),
+                                        typeName<loop_timing_t>(),    typeName<sim_truth_t>(),
+                                        typeName<log_metadata_t>()};
+    return std::array<LogChannelInfo, kNumLogChannels>{{
+        {LogChannel::RobotState, SOFTWALK_ROBOT_STATE, names[0].c_str(), robot_state_t::getHash()},
+        {LogChannel::CommandDesired, SOFTWALK_COMMAND_DESIRED, names[1].c_str(), joint_command_t::getHash()},
+        {LogChannel::CommandApplied, SOFTWALK_COMMAND_APPLIED, names[1].c_str(), joint_command_t::getHash()},
+        {LogChannel::Stabilizer, SOFTWALK_STABILIZER, names[2].c_str(), stabilizer_t::getHash()},
+        {LogChannel::ControllerStatus, SOFTWALK_CONTROLLER_STATUS, names[3].c_str(),
+         controller_status_t::getHash()},
+        {LogChannel::LoopTiming, SOFTWALK_LOOP_TIMING, names[4].c_str(), loop_timing_t::getHash()},
+        {LogChannel::SimTruth, SOFTWALK_SIM_TRUTH, names[5].c_str(), sim_truth_t::getHash()},
+        {LogChannel::Metadata, SOFTWALK_METADATA, names[6].c_str(), log_metadata_t::getHash()},
+    }};
+  }();
+  return table;
+}
+
+int channelIndex(LogChannel c) { return static_cast<int>(c); }
+
+// ---- conversions into the messages (no allocation: fixed arrays or presized vectors) ----
+
+void copy3(double (&dst)[3], const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) dst[i] = v[i];
+}
+void copy2(double (&dst)[2], const Eigen::Vector2d& v) {
+  dst[0] = v.x();
+  dst[1] = v.y();
+}
+void copy6(double (&dst)[6], const Eigen::Matrix<double, 6, 1>& v) {
+  for (int i = 0; i < 6; ++i) dst[i] = v[i];
+}
+void copyQuat(double (&dst)[4], const Eigen::Matrix3d& R) {
+  Eigen::Quaterniond q(R);
+  q.normalize();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
+  dst[0] = q.w();
+  dst[1] = q.x();
+  dst[2] = q.y();
+  dst[3] = q.z();
+}
+void copyVector(std::vector<double>& dst, const Eigen::VectorXd& v) {
+  for (size_t i = 0; i < dst.size(); ++i) dst[i] = v[static_cast<Eigen::Index>(i)];
+}
+
+void fillCommand(softwalk_lcm::joint_command_t& msg, int64_t utime, int64_t tick,
+                 const hal::JointCommand& cmd) {
+  msg.utime = utime;
+  msg.tick = tick;
+  msg.mode = static_cast<int8_t>(cmd.mode);
+  copyVector(msg.position, cmd.position);
+  copyVector(msg.velocity_ff, cmd.velocity_ff);
+  copyVector(msg.torque_ff, cmd.torque_ff);
+}
+
+void resizeJoints(softwalk_lcm::robot_state_t& m, int n) {
+  m.num_joints = n;
+  m.joint_position.assign(static_cast<size_t>(n), 0.0);
+  m.joint_velocity.assign(static_cast<size_t>(n), 0.0);
+  m.joint_torque.assign(static_cast<size_t>(n), 0.0);
+  m.joint_valid.assign(static_cast<size_t>(n), 0);
+}
+void resizeJoints(softwalk_lcm::joint_command_t& m, int n) {
+  m.num_joints = n;
+  m.position.assign(static_cast<size_t>(n), 0.0);
+  m.velocity_ff.assign(static_cast<size_t>(n), 0.0);
+  m.torque_ff.assign(static_cast<size_t>(n), 0.0);
+}
+
+// ---- wire-level checks ----
+
+int64_t readBigEndian(const uint8_t* p, int bytes) {
+  uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
+  if (bytes == 4) return static_cast<int32_t>(static_cast<uint32_t>(v));
+  return static_cast<int64_t>(v);
+}
+
+/// Walks an encoded message field by field, checking each length before it is used.
+class WireCursor {
+ public:
+  WireCursor(const uint8_t* data, int64_t size) : data_(data), size_(size) {}
+
+  bool skip(int64_t bytes) {
+    if (!ok()) return false;
+    if (bytes < 0 || size_ - pos_ < bytes) return fail(PayloadCheck::TooShort);
+    pos_ += bytes;
+    return true;
+  }
+  bool int32(int32_t& v) {
+    if (!skip(4)) return false;
+    v = static_cast<int32_t>(readBigEndian(data_ + pos_ - 4, 4));
+    return true;
+  }
+  /// An array length in [0, max].
+  bool length(int32_t max, int32_t& n) {
+    if (!int32(n)) return false;
+    if (n < 0 || n > max) return fail(PayloadCheck::BadLength);
+    return true;
+  }
+  /// An LCM string: int32 length including the terminating NUL, the bytes, the NUL.
+  bool string(int64_t max_bytes) {
+    int32_t len = 0;
+    if (!int32(len)) return false;
+    if (len < 1 || len > max_bytes + 1) return fail(PayloadCheck::BadLength);
+    if (size_ - pos_ < len) return fail(PayloadCheck::TooShort);
+    if (data_[pos_ + len - 1] != 0) return fail(PayloadCheck::BadLength);
+    pos_ += len;
+    return true;
+  }
+  bool ok() const { return error_ == PayloadCheck::Ok; }
+  PayloadCheck error() const { return error_; }
+  int64_t remaining() const { return size_ - pos_; }
+
+ private:
+  bool fail(PayloadCheck e) {
+    if (error_ == PayloadCheck::Ok) error_ = e;
+    return false;
+  }
+  const uint8_t* data_;
+  int64_t size_;
+  int64_t pos_ = 0;
+  PayloadCheck error_ = PayloadCheck::Ok;
+};
+
+bool fingerprintIs(const uint8_t* data, int64_t size, int64_t hash) {
+  return size >= 8 && readBigEndian(data, 8) == hash;
+}
+
+/// Types whose only dimension is num_joints, right after the fingerprint, utime and tick
+/// (lcmtypes/README.md: dimension fields come first): the encoded size is fixed + n * per.
+template <class Msg>
+PayloadCheck checkJointMessage(const uint8_t* data, int64_t size) {
+  struct Layout {
+    int64_t fixed;
+    int64_t per_joint;
+  };
+  static const Layout layout = [] {
+    Msg m;
+    resizeJoints(m, 0);
+    const int64_t fixed = m.getEncodedSize();
+    resizeJoints(m, 1);
+    return Layout{fixed, m.getEncodedSize() - fixed};
+  }();
+  constexpr int64_t kDimOffset = 8 + 8 + 8;  // fingerprint, utime, tick
+  if (size < layout.fixed) return PayloadCheck::TooShort;
+  const int64_t n = readBigEndian(data + kDimOffset, 4);
+  if (n < 0 || n > kMaxLogJoints) return PayloadCheck::BadLength;
+  if (size != layout.fixed + n * layout.per_joint) return PayloadCheck::SizeMismatch;
+  return PayloadCheck::Ok;
+}
+
+template <class Msg>
+PayloadCheck checkFixedMessage(int64_t size) {
+  static const int64_t expected = Msg().getEncodedSize();
+  if (size < expected) return PayloadCheck::TooShort;
+  return size == expected ? PayloadCheck::Ok : PayloadCheck::SizeMismatch;
+}
+
+/// log_metadata_t field by field, in the order of lcmtypes/log_metadata_t.lcm.
+PayloadCheck checkMetadata(const uint8_t* data, int64_t size) {
+  WireCursor c(data, size);
+  int32_t num_joints = 0, num_channels = 0, version = 0;
+  c.skip(8 + 8 + 8);  // fingerprint, utime, tick
+  c.length(kMaxLogJoints, num_joints);
+  c.length(kMaxLogChannels, num_channels);
+  c.int32(version);
+  c.string(kMaxNameBytes);  // softwalk_version
+  c.string(kMaxNameBytes);  // git_hash
+  c.string(kMaxNameBytes);  // scenario_name
+  c.skip(8 + 1 + 3 * 8);    // seed, simulated, control period, sole half-length, half-width
+  c.string(kMaxConfigTextBytes);
+  for (int32_t i = 0; i < num_joints && c.ok(); ++i) c.string(kMaxNameBytes);
+  for (int32_t i = 0; i < num_channels && c.ok(); ++i) c.string(kMaxNameBytes);
+  for (int32_t i = 0; i < num_channels && c.ok(); ++i) c.string(kMaxNameBytes);
+  c.skip(8 * static_cast<int64_t>(num_channels));
+  if (!c.ok()) return c.error();
+  return c.remaining() == 0 ? PayloadCheck::Ok : PayloadCheck::SizeMismatch;
+}
+
+std::string hex(int64_t v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "0x%016llx",
+                static_cast<unsigned long long>(static_cast<uint64_t>(v)));
+  return buf;
+}
+
+}  // namespace
+
+const std::array<LogChannelInfo, kNumLogChannels>& logChannels() { return channelTable(); }
+
+const LogChannelInfo* findLogChannel(const std::string& name) {
+  for (const LogChannelInfo& c : channelTable()) {
+    if (name == c.name) return &c;
+  }
+  return nullptr;
+}
+
+const char* toString(PayloadCheck check) {
+  switch (check) {
+    case PayloadCheck::Ok: return "ok";
+    case PayloadCheck::TooShort: return "payload too short";
+    case PayloadCheck::WrongFingerprint: return "wrong type fingerprint";
+    case PayloadCheck::BadLength: return "array or string length out of bounds";
+    case PayloadCheck::SizeMismatch: return "lengths do not match the payload size";
+    case PayloadCheck::DecodeFailed: return "decoder refused the payload";
+  }
+  return "unknown";
+}
+
+const char* toString(LogReadStatus status) {
+  switch (status) {
+    case LogReadStatus::Ok: return "ok";
+    case LogReadStatus::CannotOpen: return "cannot open";
+    case LogReadStatus::NotAnLcmLog: return "not an LCM log";
+    case LogReadStatus::NotSoftwalkLog: return "not a softwalk log";
+    case LogReadStatus::Damaged: return "damaged";
+  }
+  return "unknown";
+}
+
+PayloadCheck checkPayload(LogChannel channel, const void* data, int64_t size) {
+  using namespace softwalk_lcm;
+  const auto* bytes = static_cast<const uint8_t*>(data);
+  if (bytes == nullptr || size < 8) return PayloadCheck::TooShort;
+  const LogChannelInfo& info = channelTable()[static_cast<size_t>(channelIndex(channel))];
+  if (!fingerprintIs(bytes, size, info.type_hash)) return PayloadCheck::WrongFingerprint;
+  switch (channel) {
+    case LogChannel::RobotState: return checkJointMessage<robot_state_t>(bytes, size);
+    case LogChannel::CommandDesired:
+    case LogChannel::CommandApplied: return checkJointMessage<joint_command_t>(bytes, size);
+    case LogChannel::Stabilizer: return checkFixedMessage<stabilizer_t>(size);
+    case LogChannel::ControllerStatus: return checkFixedMessage<controller_status_t>(size);
+    case LogChannel::LoopTiming: return checkFixedMessage<loop_timing_t>(size);
+    case LogChannel::SimTruth: return checkFixedMessage<sim_truth_t>(size);
+    case LogChannel::Metadata: return checkMetadata(bytes, size);
+  }
+  return PayloadCheck::WrongFingerprint;
+}
+
+// ---------------------------------------------------------------------------------------
+// Writer
+
+TelemetryLog::TelemetryLog() = default;
+TelemetryLog::~TelemetryLog() { close(); }
+
+void TelemetryLog::open(const std::string& path, const TelemetryLogMetadata& metadata,
+                        const TelemetryLogOptions& options) {
+  close();
+  const int n = static_cast<int>(metadata.joint_names.size());
+  if (n == 0 || n > kMaxLogJoints) {
+    throw std::invalid_argument("telemetry log " + path + ": " + std::to_string(n) +
+                                " joint names (need 1 to " + std::to_string(kMaxLogJoints) + ")");
+  }
+  if (!(metadata.control_period_s > 0.0) || !std::isfinite(metadata.control_period_s)) {
+    throw std::invalid_argument("telemetry log " + path + ": control_period_s must be > 0");
+  }
+  auto file = std::make_unique<lcm::LogFile>(path, "w");
+  if (!file->good()) {
+    throw std::runtime_error("telemetry log " + path + ": cannot create the file: " +
+                             std::strerror(errno));
+  }
+  path_ = path;
+  error_.clear();
+  options_ = options;
+  num_joints_ = n;
+  period_us_ = metadata.control_period_s * 1e6;
+  sole_ = metadata.sole;
+  events_written_ = 0;
+  overruns_ = 0;
+  max_tick_duration_us_ = 0.0;
+
+  robot_state_ = {};
+  desired_ = {};
+  applied_ = {};
+  stabilizer_ = {};
+  status_ = {};
+  timing_ = {};
+  truth_ = {};
+  resizeJoints(robot_state_, n);
+  resizeJoints(desired_, n);
+  resizeJoints(applied_, n);
+
+  softwalk_lcm::log_metadata_t meta{};
+  meta.utime = metadata.start_stamp_ns / 1000;
+  meta.tick = 0;
+  meta.format_version = softwalk_lcm::log_metadata_t::LOG_FORMAT_VERSION;
+  meta.softwalk_version = metadata.softwalk_version;
+  meta.git_hash = metadata.git_hash;
+  meta.scenario_name = metadata.scenario_name;
+  meta.seed = metadata.seed;
+  meta.simulated = metadata.simulated;
+  meta.control_period_s = metadata.control_period_s;
+  meta.sole_half_length_m = metadata.sole.half_length_m;
+  meta.sole_half_width_m = metadata.sole.half_width_m;
+  meta.config_text = metadata.config_text;
+  meta.num_joints = n;
+  meta.joint_names = metadata.joint_names;
+  for (const LogChannelInfo& c : channelTable()) {
+    meta.channels.push_back(c.name);
+    meta.type_names.push_back(c.type_name);
+    meta.type_hashes.push_back(c.type_hash);
+  }
+  meta.num_channels = static_cast<int32_t>(meta.channels.size());
+
+  // One buffer large enough for every per-tick message.
+  const int largest = std::max({robot_state_.getEncodedSize(), desired_.getEncodedSize(),
+                                stabilizer_.getEncodedSize(), status_.getEncodedSize(),
+                                timing_.getEncodedSize(), truth_.getEncodedSize()});
+  buffer_.assign(static_cast<size_t>(std::max(largest, meta.getEncodedSize())), 0);
+  events_.clear();
+  for (const LogChannelInfo& c : channelTable()) {
+    lcm::LogEvent ev{};
+    ev.channel = c.name;
+    events_.push_back(ev);
+  }
+  file_ = std::move(file);
+  if (!write(LogChannel::Metadata, meta.utime, meta)) {
+    const std::string message = error_;
+    close();
+    throw std::runtime_error(message);
+  }
+  buffer_.resize(static_cast<size_t>(largest));
+}
+
+void TelemetryLog::fail(const char* what) {
+  if (error_.empty()) error_ = "telemetry log " + path_ + ": " + what;
+}
+
+template <class Msg>
+bool TelemetryLog::write(LogChannel channel, int64_t timestamp_us, const Msg& msg) {
+  const int size = msg.encode(buffer_.data(), 0, static_cast<int>(buffer_.size()));
+  if (size < 0) {
+    fail("a message did not fit the encoding buffer");
+    return false;
+  }
+  lcm::LogEvent& ev = events_[static_cast<size_t>(channelIndex(channel))];
+  ev.eventnum = events_written_;
+  ev.timestamp = timestamp_us;
+  ev.datalen = size;
+  ev.data = buffer_.data();
+  if (file_->writeEvent(&ev) != 0) {
+    fail("write failed (disk full?)");
+    return false;
+  }
+  ++events_written_;
+  return true;
+}
+
+bool TelemetryLog::record(int64_t tick, int64_t stamp_ns, const hal::RobotState& state,
+                          const hal::JointCommand& desired, const hal::JointCommand& applied,
+                          const ControllerTelemetry& tel, const EstimatorOutput& est,
+                          const hal::SimGroundTruth& truth, double tick_duration_us) {
+  if (!file_) {
+    fail("record() on a log that is not open");
+    return false;
+  }
+  const Eigen::Index n = num_joints_;
+  if (state.joint_position.size() != n || state.joint_velocity.size() != n ||
+      state.joint_torque.size() != n || state.joint_valid.size() != n ||
+      desired.position.size() != n || desired.velocity_ff.size() != n ||
+      desired.torque_ff.size() != n || applied.position.size() != n ||
+      applied.velocity_ff.size() != n || applied.torque_ff.size() != n) {
+    fail("record(): a joint vector does not have the size given at open()");
+    return false;
+  }
+  const int64_t utime = stamp_ns / 1000;
+
+  // Robot state.
+  {
+    auto& m = robot_state_;
+    m.utime = utime;
+    m.tick = tick;
+    copyVector(m.joint_position, state.joint_position);
+    copyVector(m.joint_velocity, state.joint_velocity);
+    copyVector(m.joint_torque, state.joint_torque);
+    for (Eigen::Index i = 0; i < n; ++i) m.joint_valid[static_cast<size_t>(i)] = state.joint_valid[i];
+    const hal::ForceTorqueSample none{};
+    const hal::ForceTorqueSample& left = state.force_torque.size() > 0 ? state.force_torque[0] : none;
+    const hal::ForceTorqueSample& right = state.force_torque.size() > 1 ? state.force_torque[1] : none;
+    copy3(m.ft_left_force, left.force_sensor);
+    copy3(m.ft_left_torque, left.torque_sensor);
+    m.ft_left_valid = left.valid;
+    copy3(m.ft_right_force, right.force_sensor);
+    copy3(m.ft_right_torque, right.torque_sensor);
+    m.ft_right_valid = right.valid;
+    const Eigen::Quaterniond& q = state.imu.orientation_world_imu;
+    m.imu_orientation_wxyz[0] = q.w();
+    m.imu_orientation_wxyz[1] = q.x();
+    m.imu_orientation_wxyz[2] = q.y();
+    m.imu_orientation_wxyz[3] = q.z();
+    copy3(m.imu_angular_velocity, state.imu.angular_velocity_imu);
+    copy3(m.imu_linear_acceleration, state.imu.linear_acceleration_imu);
+    m.imu_valid = state.imu.valid;
+  }
+  fillCommand(desired_, utime, tick, desired);
+  fillCommand(applied_, utime, tick, applied);
+
+  // Stabilizer.
+  {
+    auto& m = stabilizer_;
+    const StabilizerTelemetry& st = tel.stabilizer;
+    m.utime = utime;
+    m.tick = tick;
+    m.active = tel.stabilizer_active;
+    m.phase = static_cast<int8_t>(tel.reference.phase);
+    // Support area: bounding interval of the rectangles of the soles the reference has on
+    // the ground, at their estimated poses.
+    double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+    double hi[2] = {-lo[0], -lo[1]};
+    for (Side s : kSides) {
+      if (!inContact(tel.reference.phase, s)) continue;
+      const Eigen::Isometry3d& X = est[s].sole_pose_world;
+      const double yaw = std::atan2(X.linear()(1, 0), X.linear()(0, 0));
+      const double c = std::abs(std::cos(yaw)), sn = std::abs(std::sin(yaw));
+      const double half[2] = {c * sole_.half_length_m + sn * sole_.half_width_m,
+                              sn * sole_.half_length_m + c * sole_.half_width_m};
+      for (int a = 0; a < 2; ++a) {
+        lo[a] = std::min(lo[a], X.translation()[a] - half[a]);
+        hi[a] = std::max(hi[a], X.translation()[a] + half[a]);
+      }
+    }
+    for (int a = 0; a < 2; ++a) {
+      const bool any = lo[a] <= hi[a];
+      m.support_min_world[a] = any ? lo[a] : std::numeric_limits<double>::quiet_NaN();
+      m.support_max_world[a] = any ? hi[a] : std::numeric_limits<double>::quiet_NaN();
+    }
+    copy3(m.com_ref_world, tel.reference.com_pos_world);
+    copy3(m.com_vel_ref_world, tel.reference.com_vel_world);
+    copy3(m.com_measured_world, est.com_pos_world);
+    copy3(m.com_vel_measured_world, est.com_vel_world);
+    copy2(m.zmp_ref_world, tel.reference.zmp_world);
+    copy2(m.zmp_measured_world, est.zmp_world.head<2>());
+    m.zmp_measured_valid = est.zmp_valid;
+    m.ground_height_world = est.ground_height_world;
+    copy2(m.com_error, st.com_error);
+    copy2(m.integral, st.integral);
+    copy2(m.zmp_control_world, st.zmp_control_world);
+    m.zmp_com_status = static_cast<int8_t>(st.zmp_com_status);
+    copy2(m.zmp_feasible_world, st.zmp_feasible_world);
+    copy3(m.net_force_ref_world, st.force_world);
+    copy3(m.net_force_measured_world, est.net_force_world);
+    m.distribution_flags = static_cast<int32_t>(st.distribution_flags);
+    for (int i = 0; i < 2; ++i) {
+      const StabilizerFootTelemetry& f = st.feet[static_cast<size_t>(i)];
+      const FootEstimate& e = est.foot[static_cast<size_t>(i)];
+      m.contact_phase[i] = static_cast<int8_t>(f.contact);
+      m.contact_detected[i] = e.contact;
+      copy3(m.force_ref_world[i], f.force_ref_world);
+      copy3(m.force_measured_world[i], e.force_world);
+      copy2(m.cop_ref_world[i], f.cop_ref_world);
+      copy3(m.cop_measured_world[i], e.cop_world);
+      m.cop_measured_valid[i] = e.cop_valid;
+      m.weight_ratio[i] = f.weight_ratio;
+      copy6(m.wrench_ref_sole[i], f.mu_ref_sole);
+      copy6(m.wrench_measured_sole[i], f.mu_meas_sole);
+      m.stiffness_factor[i] = f.stiffness_factor;
+      copy6(m.offset_sole[i], f.offset_sole);
+      copy6(m.offset_rate_sole[i], f.rate_sole);
+      m.offset_limited[i] = f.offset_limited;
+      m.rate_limited[i] = f.rate_limited;
+      m.admittance_status[i] = static_cast<int8_t>(f.status);
+    }
+  }
+
+  // Controller status.
+  {
+    auto& m = status_;
+    m.utime = utime;
+    m.tick = tick;
+    m.state = static_cast<int8_t>(tel.state);
+    m.safety_event = static_cast<int8_t>(tel.safety_event);
+    m.tilt_deg = tel.tilt_deg;
+    m.com_support_distance_m = tel.com_support_distance_m;
+    m.steps_completed = tel.steps_completed;
+    m.walk_finished = tel.walk_finished;
+    m.step_index = tel.reference.step_index;
+    m.pending_steps = tel.reference.pending_steps;
+    m.reference_time_s = tel.reference.time_s;
+    m.swinging = tel.reference.swinging;
+    m.swing_side = static_cast<int8_t>(index(tel.reference.swing_side));
+    m.swing_progress = tel.reference.swing_progress;
+    m.ik_flags = static_cast<int32_t>(tel.ik.flags);
+    m.ik_iterations = tel.ik.iterations;
+    m.ik_factorizations = tel.ik.factorizations;
+    for (int i = 0; i < 2; ++i) {
+      const auto si = static_cast<size_t>(i);
+      m.ik_sole_position_error_m[i] = tel.ik.sole_position_error_m[si];
+      m.ik_sole_orientation_error_rad[i] = tel.ik.sole_orientation_error_rad[si];
+      copy3(m.sole_target_position_world[i], tel.sole_target_world[si].translation());
+      copyQuat(m.sole_target_orientation_wxyz[i], tel.sole_target_world[si].linear());
+      m.ft_valid[i] = est.foot[si].ft_valid;
+      m.anchor[i] = est.foot[si].anchor;
+    }
+    m.ik_com_error_m = tel.ik.com_error_m;
+    m.ik_torso_orientation_error_rad = tel.ik.torso_orientation_error_rad;
+    m.ik_pelvis_orientation_error_rad = tel.ik.pelvis_orientation_error_rad;
+    m.ik_posture_error_rms_rad = tel.ik.posture_error_rms_rad;
+    m.ik_cost = tel.ik.cost;
+    m.has_estimate = est.has_estimate;
+    m.kinematics_valid = est.kinematics_valid;
+    m.imu_valid = est.imu_valid;
+    m.zmp_valid = est.zmp_valid;
+    m.contact_mismatch = est.contact_mismatch;
+    m.anchor_fallback = est.anchor_fallback;
+    copy3(m.base_position_world, est.base_pose_world.translation());
+    copyQuat(m.base_orientation_wxyz, est.base_pose_world.linear());
+  }
+
+  // Loop timing: wall clock only on request (reproducible logs otherwise).
+  {
+    auto& m = timing_;
+    m.utime = utime;
+    m.tick = tick;
+    m.period_us = period_us_;
+    m.duration_measured = options_.record_tick_duration;
+    if (options_.record_tick_duration && std::isfinite(tick_duration_us)) {
+      max_tick_duration_us_ = std::max(max_tick_duration_us_, tick_duration_us);
+      if (tick_duration_us > period_us_) ++overruns_;
+      m.tick_duration_us = tick_duration_us;
+    } else {
+      m.tick_duration_us = 0.0;
+    }
+    m.max_tick_duration_us = max_tick_duration_us_;
+    m.overruns = overruns_;
+  }
+
+  // Ground truth.
+  {
+    auto& m = truth_;
+    m.utime = truth.stamp_ns / 1000;
+    m.tick = tick;
+    copy3(m.base_position_world, truth.base_pose_world.translation());
+    copyQuat(m.base_orientation_wxyz, truth.base_pose_world.linear());
+    copy3(m.base_linear_velocity_world, truth.base_linear_velocity_world);
+    copy3(m.base_angular_velocity_world, truth.base_angular_velocity_world);
+    copy3(m.com_position_world, truth.com_pos_world);
+    copy3(m.com_velocity_world, truth.com_vel_world);
+    for (int i = 0; i < 2; ++i) {
+      const auto si = static_cast<size_t>(i);
+      copy3(m.sole_position_world[i], truth.sole_pose_world[si].translation());
+      copyQuat(m.sole_orientation_wxyz[i], truth.sole_pose_world[si].linear());
+      copy3(m.contact_force_world[i], truth.contact_force_world[si]);
+      m.contact_count[i] = truth.contact_count[si];
+      m.sole_mean_compression_m[i] = truth.sole_mean_compression_m[si];
+      m.sole_max_compression_m[i] = truth.sole_max_compression_m[si];
+      m.pads_in_contact[i] = truth.pads_in_contact[si];
+    }
+  }
+
+  return write(LogChannel::RobotState, utime, robot_state_) &&
+         write(LogChannel::CommandDesired, utime, desired_) &&
+         write(LogChannel::CommandApplied, utime, applied_) &&
+         write(LogChannel::Stabilizer, utime, stabilizer_) &&
+         write(LogChannel::ControllerStatus, utime, status_) &&
+         write(LogChannel::LoopTiming, utime, timing_) &&
+         write(LogChannel::SimTruth, utime, truth_);
+}
+
+bool TelemetryLog::close() {
+  if (!file_) return true;
+  const bool flushed = std::fflush(file_->getFilePtr()) == 0;
+  if (!flushed) fail("flush failed (disk full?)");
+  file_.reset();
+  return flushed;
+}
+
+// ---------------------------------------------------------------------------------------
+// Reader
+
+namespace {
+
+template <class Msg>
+bool decodeChecked(const lcm::LogEvent& ev, Msg& msg) {
+  msg = Msg{};  // lcm 1.3.1 leaves old contents in zero-length arrays
+  try {
+    return msg.decode(ev.data, 0, ev.datalen) == ev.datalen;
+  } catch (const std::exception&) {  // cannot happen after checkPayload; never let it out
+    return false;
+  }
+}
+
+/// Checks the metadata's channel table against this build's types. Empty: consistent.
+std::string checkChannelTable(const softwalk_lcm::log_metadata_t& meta) {
+  if (meta.format_version != softwalk_lcm::log_metadata_t::LOG_FORMAT_VERSION) {
+    return "log format version " + std::to_string(meta.format_version) + ", this reader reads " +
+           std::to_string(softwalk_lcm::log_metadata_t::LOG_FORMAT_VERSION);
+  }
+  for (int32_t i = 0; i < meta.num_channels; ++i) {
+    const auto si = static_cast<size_t>(i);
+    const LogChannelInfo* info = findLogChannel(meta.channels[si]);
+    if (info == nullptr) continue;  // a channel this build does not know: its events are skipped
+    if (meta.type_hashes[si] != info->type_hash || meta.type_names[si] != info->type_name) {
+      return "channel " + meta.channels[si] + " carries " + meta.type_names[si] + " (fingerprint " +
+             hex(meta.type_hashes[si]) + "); this build reads " + info->type_name + " (fingerprint " +
+             hex(info->type_hash) + "): a different version of the type, see lcmtypes/README.md";
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
+LogReadResult readTelemetryLog(const std::string& path, TelemetryLogVisitor& visitor) {
+  LogReadResult r;
+  auto finish = [&](LogReadStatus status, const std::string& message) {
+    r.status = status;
+    r.message = path + ": " + message;
+    return r;
+  };
+
+  // The LCM reader silently skips anything until the next event marker; check the start
+  // and the size ourselves so that a foreign file is named as such.
+  int64_t file_size = 0;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return finish(LogReadStatus::CannotOpen, std::string("cannot open: ") + std::strerror(errno));
+    in.seekg(0, std::ios::end);
+    file_size = static_cast<int64_t>(in.tellg());
+    if (file_size <= 0) return finish(LogReadStatus::NotAnLcmLog, "empty file, not an LCM log");
+    in.seekg(0);
+    uint8_t head[4] = {0, 0, 0, 0};
+    in.read(reinterpret_cast<char*>(head), 4);
+    if (in.gcount() != 4 || !std::equal(head, head + 4, kLcmEventMarker)) {
+      return finish(LogReadStatus::NotAnLcmLog,
+                    "not an LCM log (it does not start with the LCM event marker 0xEDA1DA01)");
+    }
+  }
+  lcm::LogFile file(path, "r");
+  if (!file.good()) return finish(LogReadStatus::CannotOpen, std::string("cannot open: ") + std::strerror(errno));
+
+  std::string first_problem;
+  auto problem = [&](const std::string& what) {
+    if (first_problem.empty()) first_problem = what;
+  };
+  int64_t prev_end = 0;
+  int32_t num_joints = -1;  // from the metadata
+  while (const lcm::LogEvent* ev = file.readNextEvent()) {
+    const int64_t end = static_cast<int64_t>(std::ftell(file.getFilePtr()));
+    const int64_t start = end - kEventHeaderBytes - static_cast<int64_t>(ev->channel.size()) - ev->datalen;
+    if (start > prev_end) {
+      r.skipped_bytes += start - prev_end;
+      problem(std::to_string(start - prev_end) + " bytes at offset " + std::to_string(prev_end) +
+              " are not an LCM event");
+    }
+    prev_end = end;
+    const int64_t event_index = r.events++;
+    const std::string where = "event " + std::to_string(event_index) + " on channel '" + ev->channel + "'";
+
+    if (event_index == 0) {
+      if (ev->channel != SOFTWALK_METADATA) {
+        return finish(LogReadStatus::NotSoftwalkLog, "the first event is on channel '" + ev->channel +
+                                                         "', not " + SOFTWALK_METADATA + ": not a softwalk log");
+      }
+      const PayloadCheck check = checkPayload(LogChannel::Metadata, ev->data, ev->datalen);
+      softwalk_lcm::log_metadata_t meta;
+      if (check != PayloadCheck::Ok || !decodeChecked(*ev, meta)) {
+        return finish(LogReadStatus::NotSoftwalkLog,
+                      std::string("the metadata event is invalid (") +
+                          toString(check == PayloadCheck::Ok ? PayloadCheck::DecodeFailed : check) + ")");
+      }
+      const std::string table = checkChannelTable(meta);
+      if (!table.empty()) return finish(LogReadStatus::NotSoftwalkLog, table);
+      num_joints = meta.num_joints;
+      ++r.decoded;
+      ++r.per_channel[static_cast<size_t>(channelIndex(LogChannel::Metadata))];
+      visitor.onMetadata(ev->timestamp, meta);
+      continue;
+    }
+
+    const LogChannelInfo* info = findLogChannel(ev->channel);
+    if (info == nullptr) {
+      ++r.unknown_channel;
+      continue;
+    }
+    if (info->channel == LogChannel::Metadata) {
+      ++r.bad_payload;
+      problem(where + ": a second metadata event");
+      continue;
+    }
+    PayloadCheck check = checkPayload(info->channel, ev->data, ev->datalen);
+    if (check == PayloadCheck::WrongFingerprint) {
+      ++r.wrong_fingerprint;
+      problem(where + ": " + toString(check) + " (expected " + info->type_name + ")");
+      continue;
+    }
+    if (check != PayloadCheck::Ok) {
+      ++r.bad_payload;
+      problem(where + ": " + toString(check));
+      continue;
+    }
+    bool ok = false;
+    auto jointsMatch = [&](int32_t n) {
+      if (n == num_joints) return true;
+      check = PayloadCheck::SizeMismatch;
+      return false;
+    };
+    switch (info->channel) {
+      case LogChannel::RobotState: {
+        softwalk_lcm::robot_state_t m;
+        ok = decodeChecked(*ev, m) && jointsMatch(m.num_joints);
+        if (ok) visitor.onRobotState(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::CommandDesired:
+      case LogChannel::CommandApplied: {
+        softwalk_lcm::joint_command_t m;
+        ok = decodeChecked(*ev, m) && jointsMatch(m.num_joints);
+        if (ok) visitor.onCommand(info->channel, ev->timestamp, m);
+        break;
+      }
+      case LogChannel::Stabilizer: {
+        softwalk_lcm::stabilizer_t m;
+        ok = decodeChecked(*ev, m);
+        if (ok) visitor.onStabilizer(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::ControllerStatus: {
+        softwalk_lcm::controller_status_t m;
+        ok = decodeChecked(*ev, m);
+        if (ok) visitor.onControllerStatus(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::LoopTiming: {
+        softwalk_lcm::loop_timing_t m;
+        ok = decodeChecked(*ev, m);
+        if (ok) visitor.onLoopTiming(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::SimTruth: {
+        softwalk_lcm::sim_truth_t m;
+        ok = decodeChecked(*ev, m);
+        if (ok) visitor.onSimTruth(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::Metadata: break;
+    }
+    if (!ok) {
+      ++r.bad_payload;
+      problem(where + ": " +
+              (check == PayloadCheck::SizeMismatch ? std::string("joint count differs from the metadata's")
+                                                   : std::string(toString(PayloadCheck::DecodeFailed))));
+      continue;
+    }
+    ++r.decoded;
+    ++r.per_channel[static_cast<size_t>(channelIndex(info->channel))];
+  }
+
+  if (r.events == 0) return finish(LogReadStatus::NotAnLcmLog, "no complete LCM event in the file");
+  if (prev_end < file_size) {
+    r.skipped_bytes += file_size - prev_end;
+    problem("the file ends inside an event at byte " + std::to_string(prev_end) + " of " +
+            std::to_string(file_size) + " (truncated)");
+  }
+  const int64_t rejected = r.wrong_fingerprint + r.bad_payload;
+  if (rejected > 0 || r.skipped_bytes > 0) {
+    std::ostringstream msg;
+    msg << "damaged log: " << rejected << " of " << r.events << " events rejected ("
+        << r.wrong_fingerprint << " wrong fingerprint, " << r.bad_payload << " bad payload), "
+        << r.skipped_bytes << " bytes not in any event; first problem: " << first_problem;
+    return finish(LogReadStatus::Damaged, msg.str());
+  }
+  if (r.unknown_channel > 0) {
+    r.message = path + ": ignored " + std::to_string(r.unknown_channel) +
+                " events on channels softwalk does not write";
+  }
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// CSV export
+
+namespace {
+
+const char* const kSideNames[2] = {"left", "right"};
+const char* const kAxes[3] = {"x", "y", "z"};
+const char* const kQuat[4] = {"w", "x", "y", "z"};
+const char* const kWrenchNames[6] = {"fx", "fy", "fz", "cop_x", "cop_y", "tz"};
+const char* const kWrenchUnits[6] = {"N", "N", "N", "m", "m", "Nm"};
+const char* const kOffsetNames[6] = {"px", "py", "pz", "rx", "ry", "rz"};
+const char* const kOffsetUnits[6] = {"m", "m", "m", "rad", "rad", "rad"};
+const char* const kRateUnits[6] = {"m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"};
+
+/// Builds one CSV row; on the first row also the header.
+class Row {
+ public:
+  explicit Row(bool with_header) : with_header_(with_header) {}
+
+  void num(const std::string& name, const char* unit, double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    cell(name, unit, buf);
+  }
+  void integer(const std::string& name, const char* unit, int64_t v) {
+    cell(name, unit, std::to_string(v));
+  }
+  template <size_t N>
+  void vec(const std::string& name, const char* unit, const double (&v)[N],
+           const char* const* labels = kAxes) {
+    for (size_t i = 0; i < N; ++i) num(name + "." + labels[i], unit, v[i]);
+  }
+  void quat(const std::string& name, const double (&v)[4]) {
+    for (size_t i = 0; i < 4; ++i) num(name + "." + kQuat[i], "-", v[i]);
+  }
+  template <size_t N>
+  void perSide(const std::string& name, const char* unit, const double (&v)[2][N],
+               const char* const* labels = kAxes) {
+    for (int s = 0; s < 2; ++s) {
+      for (size_t i = 0; i < N; ++i) num(name + "." + kSideNames[s] + "." + labels[i], unit, v[s][i]);
+    }
+  }
+  template <size_t N>
+  void perSide6(const std::string& name, const double (&v)[2][N], const char* const* labels,
+                const char* const* units) {
+    for (int s = 0; s < 2; ++s) {
+      for (size_t i = 0; i < N; ++i) num(name + "." + kSideNames[s] + "." + labels[i], units[i], v[s][i]);
+    }
+  }
+  template <class T>
+  void sides(const std::string& name, const char* unit, const T (&v)[2]) {
+    for (int s = 0; s < 2; ++s) {
+      if constexpr (std::is_floating_point_v<T>) {
+        num(name + "." + kSideNames[s], unit, v[s]);
+      } else {
+        integer(name + "." + kSideNames[s], unit, static_cast<int64_t>(v[s]));
+      }
+    }
+  }
+
+  const std::string& header() const { return header_; }
+  const std::string& values() const { return values_; }
+
+ private:
+  void cell(const std::string& name, const char* unit, const std::string& value) {
+    if (!values_.empty()) values_ += ',';
+    values_ += value;
+    if (with_header_) {
+      if (!header_.empty()) header_ += ',';
+      header_ += name + "[" + unit + "]";
+    }
+  }
+  bool with_header_;
+  std::string header_;
+  std::string values_;
+};
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::robot_state_t& m, const std::vector<std::string>& joints) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  for (int i = 0; i < m.num_joints; ++i) r.num("position." + joints[static_cast<size_t>(i)], "rad", m.joint_position[static_cast<size_t>(i)]);
+  for (int i = 0; i < m.num_joints; ++i) r.num("velocity." + joints[static_cast<size_t>(i)], "rad/s", m.joint_velocity[static_cast<size_t>(i)]);
+  for (int i = 0; i < m.num_joints; ++i) r.num("torque." + joints[static_cast<size_t>(i)], "Nm", m.joint_torque[static_cast<size_t>(i)]);
+  for (int i = 0; i < m.num_joints; ++i) r.integer("valid." + joints[static_cast<size_t>(i)], "-", m.joint_valid[static_cast<size_t>(i)]);
+  r.vec("ft_left_force", "N", m.ft_left_force);
+  r.vec("ft_left_torque", "Nm", m.ft_left_torque);
+  r.integer("ft_left_valid", "-", m.ft_left_valid);
+  r.vec("ft_right_force", "N", m.ft_right_force);
+  r.vec("ft_right_torque", "Nm", m.ft_right_torque);
+  r.integer("ft_right_valid", "-", m.ft_right_valid);
+  r.quat("imu_orientation", m.imu_orientation_wxyz);
+  r.vec("imu_angular_velocity", "rad/s", m.imu_angular_velocity);
+  r.vec("imu_linear_acceleration", "m/s^2", m.imu_linear_acceleration);
+  r.integer("imu_valid", "-", m.imu_valid);
+}
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::joint_command_t& m, const std::vector<std::string>& joints) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  r.integer("mode", "-", m.mode);
+  for (int i = 0; i < m.num_joints; ++i) r.num("position." + joints[static_cast<size_t>(i)], "rad", m.position[static_cast<size_t>(i)]);
+  for (int i = 0; i < m.num_joints; ++i) r.num("velocity_ff." + joints[static_cast<size_t>(i)], "rad/s", m.velocity_ff[static_cast<size_t>(i)]);
+  for (int i = 0; i < m.num_joints; ++i) r.num("torque_ff." + joints[static_cast<size_t>(i)], "Nm", m.torque_ff[static_cast<size_t>(i)]);
+}
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::stabilizer_t& m, const std::vector<std::string>&) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  r.integer("active", "-", m.active);
+  r.integer("phase", "-", m.phase);
+  r.vec("support_min_world", "m", m.support_min_world);
+  r.vec("support_max_world", "m", m.support_max_world);
+  r.vec("com_ref_world", "m", m.com_ref_world);
+  r.vec("com_vel_ref_world", "m/s", m.com_vel_ref_world);
+  r.vec("com_measured_world", "m", m.com_measured_world);
+  r.vec("com_vel_measured_world", "m/s", m.com_vel_measured_world);
+  r.vec("zmp_ref_world", "m", m.zmp_ref_world);
+  r.vec("zmp_measured_world", "m", m.zmp_measured_world);
+  r.integer("zmp_measured_valid", "-", m.zmp_measured_valid);
+  r.num("ground_height_world", "m", m.ground_height_world);
+  r.vec("com_error", "m", m.com_error);
+  r.vec("integral", "m s", m.integral);
+  r.vec("zmp_control_world", "m", m.zmp_control_world);
+  r.integer("zmp_com_status", "-", m.zmp_com_status);
+  r.vec("zmp_feasible_world", "m", m.zmp_feasible_world);
+  r.vec("net_force_ref_world", "N", m.net_force_ref_world);
+  r.vec("net_force_measured_world", "N", m.net_force_measured_world);
+  r.integer("distribution_flags", "-", m.distribution_flags);
+  r.sides("contact_phase", "-", m.contact_phase);
+  r.sides("contact_detected", "-", m.contact_detected);
+  r.perSide("force_ref_world", "N", m.force_ref_world);
+  r.perSide("force_measured_world", "N", m.force_measured_world);
+  r.perSide("cop_ref_world", "m", m.cop_ref_world);
+  r.perSide("cop_measured_world", "m", m.cop_measured_world);
+  r.sides("cop_measured_valid", "-", m.cop_measured_valid);
+  r.sides("weight_ratio", "-", m.weight_ratio);
+  r.perSide6("wrench_ref_sole", m.wrench_ref_sole, kWrenchNames, kWrenchUnits);
+  r.perSide6("wrench_measured_sole", m.wrench_measured_sole, kWrenchNames, kWrenchUnits);
+  r.sides("stiffness_factor", "-", m.stiffness_factor);
+  r.perSide6("offset_sole", m.offset_sole, kOffsetNames, kOffsetUnits);
+  r.perSide6("offset_rate_sole", m.offset_rate_sole, kOffsetNames, kRateUnits);
+  r.sides("offset_limited", "-", m.offset_limited);
+  r.sides("rate_limited", "-", m.rate_limited);
+  r.sides("admittance_status", "-", m.admittance_status);
+}
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::controller_status_t& m, const std::vector<std::string>&) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  r.integer("state", "-", m.state);
+  r.integer("safety_event", "-", m.safety_event);
+  r.num("tilt_deg", "deg", m.tilt_deg);
+  r.num("com_support_distance", "m", m.com_support_distance_m);
+  r.integer("steps_completed", "-", m.steps_completed);
+  r.integer("walk_finished", "-", m.walk_finished);
+  r.integer("step_index", "-", m.step_index);
+  r.integer("pending_steps", "-", m.pending_steps);
+  r.num("reference_time", "s", m.reference_time_s);
+  r.integer("swinging", "-", m.swinging);
+  r.integer("swing_side", "-", m.swing_side);
+  r.num("swing_progress", "-", m.swing_progress);
+  r.integer("ik_flags", "-", m.ik_flags);
+  r.integer("ik_iterations", "-", m.ik_iterations);
+  r.integer("ik_factorizations", "-", m.ik_factorizations);
+  r.sides("ik_sole_position_error", "m", m.ik_sole_position_error_m);
+  r.sides("ik_sole_orientation_error", "rad", m.ik_sole_orientation_error_rad);
+  r.num("ik_com_error", "m", m.ik_com_error_m);
+  r.num("ik_torso_orientation_error", "rad", m.ik_torso_orientation_error_rad);
+  r.num("ik_pelvis_orientation_error", "rad", m.ik_pelvis_orientation_error_rad);
+  r.num("ik_posture_error_rms", "rad", m.ik_posture_error_rms_rad);
+  r.num("ik_cost", "-", m.ik_cost);
+  r.perSide("sole_target_position_world", "m", m.sole_target_position_world);
+  r.perSide("sole_target_orientation", "-", m.sole_target_orientation_wxyz, kQuat);
+  r.integer("has_estimate", "-", m.has_estimate);
+  r.integer("kinematics_valid", "-", m.kinematics_valid);
+  r.integer("imu_valid", "-", m.imu_valid);
+  r.integer("zmp_valid", "-", m.zmp_valid);
+  r.integer("contact_mismatch", "-", m.contact_mismatch);
+  r.integer("anchor_fallback", "-", m.anchor_fallback);
+  r.sides("ft_valid", "-", m.ft_valid);
+  r.sides("anchor", "-", m.anchor);
+  r.vec("base_position_world", "m", m.base_position_world);
+  r.quat("base_orientation", m.base_orientation_wxyz);
+}
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::loop_timing_t& m, const std::vector<std::string>&) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  r.num("period", "us", m.period_us);
+  r.integer("duration_measured", "-", m.duration_measured);
+  r.num("tick_duration", "us", m.tick_duration_us);
+  r.num("max_tick_duration", "us", m.max_tick_duration_us);
+  r.integer("overruns", "-", m.overruns);
+}
+
+void columns(Row& r, int64_t ts, const softwalk_lcm::sim_truth_t& m, const std::vector<std::string>&) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  r.vec("base_position_world", "m", m.base_position_world);
+  r.quat("base_orientation", m.base_orientation_wxyz);
+  r.vec("base_linear_velocity_world", "m/s", m.base_linear_velocity_world);
+  r.vec("base_angular_velocity_world", "rad/s", m.base_angular_velocity_world);
+  r.vec("com_position_world", "m", m.com_position_world);
+  r.vec("com_velocity_world", "m/s", m.com_velocity_world);
+  r.perSide("sole_position_world", "m", m.sole_position_world);
+  r.perSide("sole_orientation", "-", m.sole_orientation_wxyz, kQuat);
+  r.perSide("contact_force_world", "N", m.contact_force_world);
+  r.sides("contact_count", "-", m.contact_count);
+  r.sides("sole_mean_compression", "m", m.sole_mean_compression_m);
+  r.sides("sole_max_compression", "m", m.sole_max_compression_m);
+  r.sides("pads_in_contact", "-", m.pads_in_contact);
+}
+
+class CsvExporter final : public TelemetryLogVisitor {
+ public:
+  explicit CsvExporter(std::filesystem::path dir) : dir_(std::move(dir)) {}
+
+  void onMetadata(int64_t, const softwalk_lcm::log_metadata_t& m) override {
+    joints_ = m.joint_names;
+    std::ofstream out(dir_ / "metadata.txt");
+    out << "format_version: " << m.format_version << "\nsoftwalk_version: " << m.softwalk_version
+        << "\ngit_hash: " << m.git_hash << "\nscenario_name: " << m.scenario_name
+        << "\nseed: " << m.seed << "\nsimulated: " << (m.simulated ? "true" : "false")
+        << "\ncontrol_period_s: " << m.control_period_s
+        << "\nsole_half_length_m: " << m.sole_half_length_m
+        << "\nsole_half_width_m: " << m.sole_half_width_m << "\njoint_names:";
+    for (const std::string& j : m.joint_names) out << " " << j;
+    out << "\nchannels:\n";
+    for (size_t i = 0; i < m.channels.size(); ++i) {
+      out << "  " << m.channels[i] << " " << m.type_names[i] << " " << hex(m.type_hashes[i]) << "\n";
+    }
+    out << "config_text: |\n";
+    std::istringstream lines(m.config_text);
+    for (std::string line; std::getline(lines, line);) out << "  " << line << "\n";
+    if (!out) fail("metadata.txt");
+  }
+  void onRobotState(int64_t ts, const softwalk_lcm::robot_state_t& m) override {
+    row(LogChannel::RobotState, "robot_state.csv", ts, m);
+  }
+  void onCommand(LogChannel c, int64_t ts, const softwalk_lcm::joint_command_t& m) override {
+    row(c, c == LogChannel::CommandDesired ? "command_desired.csv" : "command_applied.csv", ts, m);
+  }
+  void onStabilizer(int64_t ts, const softwalk_lcm::stabilizer_t& m) override {
+    row(LogChannel::Stabilizer, "stabilizer.csv", ts, m);
+  }
+  void onControllerStatus(int64_t ts, const softwalk_lcm::controller_status_t& m) override {
+    row(LogChannel::ControllerStatus, "controller_status.csv", ts, m);
+  }
+  void onLoopTiming(int64_t ts, const softwalk_lcm::loop_timing_t& m) override {
+    row(LogChannel::LoopTiming, "loop_timing.csv", ts, m);
+  }
+  void onSimTruth(int64_t ts, const softwalk_lcm::sim_truth_t& m) override {
+    row(LogChannel::SimTruth, "sim_truth.csv", ts, m);
+  }
+
+  bool close() {
+    for (auto& f : files_) {
+      if (f.is_open()) {
+        f.close();
+        if (f.fail()) write_error_ = true;
+      }
+    }
+    return !write_error_;
+  }
+  const std::string& failedFile() const { return failed_file_; }
+
+ private:
+  template <class Msg>
+  void row(LogChannel c, const char* file, int64_t ts, const Msg& m) {
+    std::ofstream& out = files_[static_cast<size_t>(channelIndex(c))];
+    const bool first = !out.is_open();
+    Row r(first);
+    columns(r, ts, m, joints_);
+    if (first) {
+      out.open(dir_ / file);
+      out << r.header() << "\n";
+    }
+    out << r.values() << "\n";
+    if (!out) fail(file);
+  }
+  void fail(const std::string& file) {
+    write_error_ = true;
+    if (failed_file_.empty()) failed_file_ = (dir_ / file).string();
+  }
+
+  std::filesystem::path dir_;
+  std::vector<std::string> joints_;
+  std::array<std::ofstream, kNumLogChannels> files_;
+  bool write_error_ = false;
+  std::string failed_file_;
+};
+
+}  // namespace
+
+LogReadResult exportTelemetryCsv(const std::string& log_path, const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    LogReadResult r;
+    r.status = LogReadStatus::CannotOpen;
+    r.message = dir + ": cannot create the directory: " + ec.message();
+    return r;
+  }
+  CsvExporter exporter{std::filesystem::path(dir)};
+  LogReadResult r = readTelemetryLog(log_path, exporter);
+  if (!exporter.close() && r.status == LogReadStatus::Ok) {
+    r.status = LogReadStatus::CannotOpen;
+    r.message = exporter.failedFile() + ": cannot write";
+  }
+  return r;
+}
+
+}  // namespace softwalk::sim
