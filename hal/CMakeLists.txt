@@ -6,3 +6,4 @@ target_include_directories(softwalk_hal_api PUBLIC
 target_link_libraries(softwalk_hal_api PUBLIC Eigen3::Eigen PRIVATE softwalk_warnings)
 
 add_subdirectory(mujoco)
+add_subdirectory(can)

@@ -38,6 +38,17 @@ if(SOFTWALK_ALLOC_TESTS)
   gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
 endif()
 
+# Servo protocol codec: golden bytes of every worked example in hal/can/PROTOCOL.md, round
+# trips, saturation, non-finite inputs, CRC and counter checks, the HRP-4 bus budget.
+file(GLOB SOFTWALK_CAN_TESTS CONFIGURE_DEPENDS can/*.cpp)
+if(SOFTWALK_CAN_TESTS)
+  add_executable(softwalk_can_tests ${SOFTWALK_CAN_TESTS})
+  target_link_libraries(softwalk_can_tests PRIVATE softwalk_can_protocol yaml-cpp
+    GTest::gtest_main softwalk_warnings)
+  target_compile_definitions(softwalk_can_tests PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+  gtest_discover_tests(softwalk_can_tests DISCOVERY_TIMEOUT 60)
+endif()
+
 # Command-line behaviour of the executables (exit codes, messages).
 file(GLOB SOFTWALK_CLI_TESTS CONFIGURE_DEPENDS cli/*.sh)
 if(NOT TARGET softwalk-sim)
