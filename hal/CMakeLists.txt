@@ -1,5 +1,5 @@
 # The HAL interface (header-only, what core is written against) and its backends.
-add_library(softwalk_hal_api STATIC src/hal_strings.cpp)
+add_library(softwalk_hal_api STATIC src/hal_strings.cpp src/safety_filter.cpp)
 add_library(softwalk::hal_api ALIAS softwalk_hal_api)
 target_include_directories(softwalk_hal_api PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

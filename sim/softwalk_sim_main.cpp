@@ -10,6 +10,7 @@
 #include "softwalk/controller.hpp"
 #include "softwalk/geometry2d.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/hal/safety_filter.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <CLI/CLI.hpp>
@@ -21,6 +22,7 @@
 #include <fstream>
 #include <sstream>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -202,7 +204,18 @@ int main(int argc, char** argv) {
   noise.imu_gyro_bias_std_radps = n.imu_gyro_bias_std_radps;
   noise.imu_orientation_std_rad = n.imu_orientation_std_rad;
   noise.imu_accel_std_mps2 = n.imu_accel_std_mps2;
-  softwalk::hal::MujocoHal hal(hal_options);
+  softwalk::hal::MujocoHal sim_hal(hal_options);
+  // The controller talks to the simulator through the same safety filter as to the robot.
+  std::unique_ptr<softwalk::hal::SafetyFilter> filter;
+  try {
+    filter = std::make_unique<softwalk::hal::SafetyFilter>(
+        sim_hal, softwalk::hal::SafetyLimits::fromJointLimits(
+                     model->jointLower(), model->jointUpper(), model->jointVelocityLimit(),
+                     model->jointEffortLimit(), softwalk::hal::SafetyFilterConfig{}));
+  } catch (const std::exception& e) {
+    return fail(std::string("safety limits: ") + e.what(), kExitUsage);
+  }
+  softwalk::hal::RobotHal& hal = *filter;
 
   softwalk::hal::HalDescription desc;
   desc.joint_names = model->jointNames();
@@ -218,8 +231,8 @@ int main(int argc, char** argv) {
   const Eigen::VectorXd q0 = controller.halfSitting();
   // Feet centred on the origin, the lower foot's contact points (pads or sole) on the
   // terrain under them.
-  if (hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
-    return fail(std::string("HAL initial state: ") + hal.lastError(), kExitFailed);
+  if (sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
+    return fail(std::string("HAL initial state: ") + sim_hal.lastError(), kExitFailed);
   }
   if (hal.activate() != HalStatus::Ok) {
     return fail(std::string("HAL activate: ") + hal.lastError(), kExitFailed);
@@ -238,7 +251,7 @@ int main(int argc, char** argv) {
   tick_us.reserve(static_cast<size_t>(num_ticks));
 
   softwalk::hal::SimGroundTruth truth;
-  hal.groundTruth(truth);
+  sim_hal.groundTruth(truth);
   const Eigen::Vector3d com_start = truth.com_pos_world;
   WalkMetrics metrics;
 
@@ -287,7 +300,7 @@ int main(int argc, char** argv) {
     }
     ++ticks_done;
 
-    hal.groundTruth(truth);
+    sim_hal.groundTruth(truth);
     const softwalk::ControllerTelemetry& tel = controller.telemetry();
     if (telemetry_log.isOpen() &&
         !telemetry_log.record(tel.tick, state.stamp_ns, state, command, applied, tel,
@@ -351,11 +364,13 @@ int main(int argc, char** argv) {
   summary.set("max_tilt_deg", max_tilt);
   summary.set("zmp_outside_support_s", metrics.zmp_outside_ticks * dt);
   summary.set("stabilizer", scenario.controller.stabilizer_enabled && !opt.open_loop);
+  summary.set("safety_events", static_cast<long long>(filter->status().event_count));
+  summary.set("safe_state", softwalk::hal::toString(filter->level()));
   summary.set("terrain", softwalk::toString(scenario.terrain.kind));
   summary.set("soles", softwalk::toString(scenario.soles.kind));
   if (scenario.soles.kind == softwalk::SoleKind::Soft) {
     // The soles the simulator really has (per foot, from the pad layout).
-    const auto& sole = hal.world().sole_model[0];
+    const auto& sole = sim_hal.world().sole_model[0];
     summary.setObject("sole_model", {{"vertical_N_per_m", sole.vertical_N_per_m},
                                      {"roll_Nm_per_rad", sole.roll_Nm_per_rad},
                                      {"pitch_Nm_per_rad", sole.pitch_Nm_per_rad},
