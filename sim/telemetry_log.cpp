@@ -643,6 +643,54 @@ std::string checkChannelTable(const softwalk_lcm::log_metadata_t& meta) {
 
 }  // namespace
 
+/// The LCM reader allocates whatever length the next event header claims before it checks
+/// the file (a 60-byte file can ask for 2 GiB). Find the header it will read next (at the
+/// next event marker from the current position: normally right there) and check its
+/// lengths against the bytes left. The file position is restored. Returns false with `why`
+/// set for a header that claims more than the file holds.
+static bool nextEventFits(std::FILE* f, int64_t file_size, std::string& why) {
+  const long pos = std::ftell(f);
+  if (pos < 0) return true;
+  int64_t marker_at = -1;
+  uint8_t h[kEventHeaderBytes];
+  if (std::fread(h, 1, 4, f) == 4 && std::equal(h, h + 4, kLcmEventMarker)) {
+    marker_at = pos;
+  } else {  // garbage before the next event: scan for its marker as LCM will
+    std::vector<uint8_t> buf(65536);
+    for (int64_t base = pos; marker_at < 0 && base + 4 <= file_size;) {
+      std::fseek(f, static_cast<long>(base), SEEK_SET);
+      const size_t n = std::fread(buf.data(), 1, buf.size(), f);
+      if (n < 4) break;
+      for (size_t i = 0; i + 4 <= n && marker_at < 0; ++i) {
+        if (std::equal(kLcmEventMarker, kLcmEventMarker + 4, buf.begin() + static_cast<long>(i))) {
+          marker_at = base + static_cast<int64_t>(i);
+        }
+      }
+      base += static_cast<int64_t>(n) - 3;
+    }
+  }
+  bool ok = true;
+  if (marker_at >= 0 && marker_at + kEventHeaderBytes <= file_size) {
+    std::fseek(f, static_cast<long>(marker_at), SEEK_SET);
+    if (std::fread(h, 1, sizeof(h), f) == sizeof(h)) {
+      auto be32 = [&](int at) {
+        return (uint32_t{h[at]} << 24) | (uint32_t{h[at + 1]} << 16) | (uint32_t{h[at + 2]} << 8) |
+               uint32_t{h[at + 3]};
+      };
+      const int64_t channel_len = be32(20), data_len = be32(24);
+      const int64_t left = file_size - (marker_at + kEventHeaderBytes);
+      if (channel_len > 1024 || channel_len + data_len > left) {
+        why = "the event at offset " + std::to_string(marker_at) + " claims " +
+              std::to_string(channel_len + data_len) + " bytes but only " + std::to_string(left) +
+              " are left (truncated or corrupt)";
+        ok = false;
+      }
+    }
+  }
+  std::fseek(f, pos, SEEK_SET);
+  return ok;
+}
+
 LogReadResult readTelemetryLog(const std::string& path, TelemetryLogVisitor& visitor) {
   LogReadResult r;
   auto finish = [&](LogReadStatus status, const std::string& message) {
@@ -677,7 +725,14 @@ LogReadResult readTelemetryLog(const std::string& path, TelemetryLogVisitor& vis
   };
   int64_t prev_end = 0;
   int32_t num_joints = -1;  // from the metadata
-  while (const lcm::LogEvent* ev = file.readNextEvent()) {
+  std::string lie;
+  while (true) {
+    if (!nextEventFits(file.getFilePtr(), file_size, lie)) {
+      problem(lie);
+      break;
+    }
+    const lcm::LogEvent* ev = file.readNextEvent();
+    if (!ev) break;
     const int64_t end = static_cast<int64_t>(std::ftell(file.getFilePtr()));
     const int64_t start = end - kEventHeaderBytes - static_cast<int64_t>(ev->channel.size()) - ev->datalen;
     if (start > prev_end) {
