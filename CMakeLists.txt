@@ -44,6 +44,12 @@ endif()
 # Where the build finds the repository's data (robots, scenarios) by default.
 set(SOFTWALK_SOURCE_CONFIG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/config")
 
+if(SOFTWALK_BUILD_TESTS)
+  enable_testing()  # before the subdirectories, some of which register tests
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
 add_subdirectory(lcmtypes)
 add_subdirectory(hal)
 add_subdirectory(core)
@@ -51,7 +57,5 @@ add_subdirectory(sim)
 add_subdirectory(tools)
 
 if(SOFTWALK_BUILD_TESTS)
-  enable_testing()
-  find_package(GTest REQUIRED)
   add_subdirectory(test)
 endif()

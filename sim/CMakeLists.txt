@@ -13,18 +13,30 @@ target_link_libraries(softwalk_sim
 
 # The simulator's LCM log writer and the validating log reader (tools use it too).
 if(TARGET softwalk_hal_mujoco)
-  add_library(softwalk_telemetry STATIC telemetry_log.cpp)
+  find_package(Threads REQUIRED)
+  add_library(softwalk_telemetry STATIC telemetry_log.cpp telemetry_publisher.cpp)
   target_include_directories(softwalk_telemetry PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
   target_link_libraries(softwalk_telemetry
-    PUBLIC softwalk_core softwalk_hal_mujoco softwalk_lcmtypes
+    PUBLIC softwalk_core softwalk_hal_mujoco softwalk_lcmtypes Threads::Threads
     PRIVATE softwalk_warnings)
   target_compile_definitions(softwalk_telemetry PUBLIC SOFTWALK_HAVE_TELEMETRY_LOG=1)
 endif()
 
+# Offscreen rendering of runs (OSMesa on the CPU, PNG frames with lodepng).
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_path(LODEPNG_INCLUDE_DIR lodepng.h REQUIRED)
+find_library(LODEPNG_LIBRARY lodepng REQUIRED)
+add_library(softwalk_render STATIC renderer.cpp)
+target_include_directories(softwalk_render PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  PRIVATE ${LODEPNG_INCLUDE_DIR})
+target_link_libraries(softwalk_render PUBLIC mujoco::mujoco
+  PRIVATE PkgConfig::OSMESA ${LODEPNG_LIBRARY} softwalk_warnings)
+target_compile_definitions(softwalk_render PUBLIC SOFTWALK_HAVE_RENDERER=1)
+
 if(TARGET softwalk_hal_mujoco)
   add_executable(softwalk-sim softwalk_sim_main.cpp summary.cpp)
   target_link_libraries(softwalk-sim PRIVATE softwalk_sim softwalk_hal_mujoco softwalk_config
-    softwalk_core softwalk_telemetry CLI11::CLI11 softwalk_warnings)
+    softwalk_core softwalk_telemetry softwalk_render CLI11::CLI11 softwalk_warnings)
   target_compile_definitions(softwalk-sim PRIVATE
     SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
     SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")

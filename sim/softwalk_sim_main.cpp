@@ -3,8 +3,10 @@
 //
 // Exit codes: 0 the scenario completed, 1 the run failed (the robot fell or the HAL
 // failed), 2 usage or configuration error.
+#include "renderer.hpp"
 #include "summary.hpp"
 #include "telemetry_log.hpp"
+#include "telemetry_publisher.hpp"
 
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
@@ -42,6 +44,9 @@ struct Options {
   bool open_loop = false;
   std::string log;
   bool log_timing = false;
+  std::string lcm_url;
+  std::string render_dir;
+  double render_fps = 10.0;
 };
 
 std::string fileText(const std::string& path) {
@@ -158,6 +163,15 @@ int main(int argc, char** argv) {
                  "stamps; the same scenario and seed give the same file)");
   app.add_flag("--log-timing", opt.log_timing,
                "Also put the wall-clock tick durations in the log (then it is not reproducible)");
+  app.add_option("--lcm-url", opt.lcm_url,
+                 "Publish the telemetry live on this LCM URL while the simulation runs, e.g. "
+                 "'udpm://239.255.76.67:7667?ttl=0' (watch it with tools/lcm-spy)");
+  app.add_option("--render", opt.render_dir,
+                 "Write offscreen-rendered PNG frames of the run and walk.gif to DIR (a camera "
+                 "following the robot; the simulation is the same with or without it)");
+  app.add_option("--render-fps", opt.render_fps, "Frames per second of simulated time for --render")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 200.0));
   app.add_flag("--quiet,-q", opt.quiet, "No progress output");
   try {
     app.parse(argc, argv);
@@ -238,6 +252,19 @@ int main(int argc, char** argv) {
     return fail(std::string("HAL activate: ") + hal.lastError(), kExitFailed);
   }
 
+  // After configure(): the render context uploads the gravel's final height field.
+  softwalk::sim::Renderer renderer;
+  if (!opt.render_dir.empty()) {
+    softwalk::sim::RenderOptions render_options;
+    render_options.out_dir = opt.render_dir;
+    render_options.fps = opt.render_fps;
+    try {
+      renderer.open(sim_hal.model(), render_options);
+    } catch (const std::exception& e) {
+      return fail(e.what(), kExitUsage);
+    }
+  }
+
   softwalk::hal::RobotState state;
   state.resize(model->numJoints(), 2);
   softwalk::hal::JointCommand command, applied;
@@ -256,7 +283,8 @@ int main(int argc, char** argv) {
   WalkMetrics metrics;
 
   softwalk::sim::TelemetryLog telemetry_log;
-  if (!opt.log.empty()) {
+  softwalk::sim::TelemetryPublisher live;
+  if (!opt.log.empty() || !opt.lcm_url.empty()) {
     softwalk::sim::TelemetryLogMetadata meta;
     meta.softwalk_version = SOFTWALK_VERSION;
     meta.git_hash = SOFTWALK_GIT_HASH;
@@ -270,8 +298,11 @@ int main(int argc, char** argv) {
     meta.start_stamp_ns = truth.stamp_ns;
     softwalk::sim::TelemetryLogOptions log_options;
     log_options.record_tick_duration = opt.log_timing;
+    softwalk::sim::TelemetryPublisherOptions live_options;
+    live_options.lcm_url = opt.lcm_url;
     try {
-      telemetry_log.open(opt.log, meta, log_options);
+      if (!opt.log.empty()) telemetry_log.open(opt.log, meta, log_options);
+      if (!opt.lcm_url.empty()) live.start(meta, live_options);
     } catch (const std::exception& e) {
       return fail(e.what(), kExitUsage);
     }
@@ -299,6 +330,10 @@ int main(int argc, char** argv) {
       break;
     }
     ++ticks_done;
+    if (renderer.isOpen() &&
+        renderer.capture(sim_hal.model(), sim_hal.data()) == softwalk::sim::CaptureStatus::Failed) {
+      return fail(renderer.lastError(), kExitFailed);
+    }
 
     sim_hal.groundTruth(truth);
     const softwalk::ControllerTelemetry& tel = controller.telemetry();
@@ -306,6 +341,10 @@ int main(int argc, char** argv) {
         !telemetry_log.record(tel.tick, state.stamp_ns, state, command, applied, tel,
                               controller.estimate(), truth, tick_us.back())) {
       return fail(telemetry_log.lastError(), kExitFailed);
+    }
+    if (live.running()) {
+      live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth,
+                tick_us.back());
     }
     if (tel.state == softwalk::ControllerState::Walking) {
       // Measured = the simulator's true COM (what the robot did, not what the estimator
@@ -332,6 +371,25 @@ int main(int argc, char** argv) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   hal.deactivate();
+  if (live.running()) {
+    live.stop();
+    if (!opt.quiet || live.dropped() > 0) {
+      std::fprintf(stderr, "softwalk-sim: live telemetry on %s: %lld ticks published, %lld dropped\n",
+                   opt.lcm_url.c_str(), static_cast<long long>(live.queued()),
+                   static_cast<long long>(live.dropped()));
+    }
+  }
+  if (renderer.isOpen()) {
+    const softwalk::sim::RenderSummary r = renderer.close();
+    if (!opt.quiet) {
+      std::fprintf(stderr,
+                   "softwalk-sim: %d frames in %s: %.2f s rendering (%.3f s per frame, of which "
+                   "%.3f s PNG), GIF %.2f s %s\n",
+                   r.frames, opt.render_dir.c_str(), r.render_wall_s,
+                   r.frames ? r.render_wall_s / r.frames : 0.0, r.frames ? r.png_wall_s / r.frames : 0.0,
+                   r.gif_wall_s, r.gif_path.empty() ? r.message.c_str() : r.gif_path.c_str());
+    }
+  }
 
   const double sim_s = ticks_done * dt;
   const softwalk::ControllerTelemetry& tel = controller.telemetry();

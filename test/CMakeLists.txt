@@ -16,7 +16,7 @@ if(SOFTWALK_SIM_TESTS)
   add_executable(softwalk_sim_tests ${SOFTWALK_SIM_TESTS})
   target_link_libraries(softwalk_sim_tests PRIVATE softwalk_core softwalk_config
     mujoco::mujoco GTest::gtest_main softwalk_warnings)
-  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry)
+  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render)
     if(TARGET ${lib})
       target_link_libraries(softwalk_sim_tests PRIVATE ${lib})
     endif()
@@ -32,7 +32,7 @@ file(GLOB SOFTWALK_ALLOC_TESTS CONFIGURE_DEPENDS alloc/*.cpp)
 if(SOFTWALK_ALLOC_TESTS)
   add_executable(softwalk_alloc_tests ${SOFTWALK_ALLOC_TESTS})
   target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_core softwalk_config
-    softwalk_hal_mujoco softwalk_sim GTest::gtest_main softwalk_warnings)
+    softwalk_hal_mujoco softwalk_sim softwalk_telemetry GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_alloc_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
@@ -47,6 +47,21 @@ if(SOFTWALK_CAN_TESTS)
     GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_can_tests PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_can_tests DISCOVERY_TIMEOUT 60)
+endif()
+
+# Identification (tools/identify): synthetic recovery, the controller round trip, bad
+# input, and identification against the simulator's own sole model.
+file(GLOB SOFTWALK_IDENTIFY_TESTS CONFIGURE_DEPENDS identify/*.cpp)
+if(SOFTWALK_IDENTIFY_TESTS AND TARGET softwalk_identify)
+  add_executable(softwalk_identify_tests ${SOFTWALK_IDENTIFY_TESTS})
+  target_link_libraries(softwalk_identify_tests PRIVATE softwalk_identify softwalk_core
+    GTest::gtest_main softwalk_warnings)
+  gtest_discover_tests(softwalk_identify_tests DISCOVERY_TIMEOUT 60)
+  foreach(t bad_input sim_identify)
+    add_test(NAME identify.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/identify/${t}.sh
+      $<TARGET_FILE:softwalk-identify> $<TARGET_FILE:softwalk-sim> ${SOFTWALK_SOURCE_CONFIG_DIR})
+  endforeach()
+  set_tests_properties(identify.sim_identify PROPERTIES TIMEOUT 240)
 endif()
 
 # Command-line behaviour of the executables (exit codes, messages).
@@ -66,6 +81,6 @@ if(SOFTWALK_BUILD_BENCHMARKS)
   file(GLOB SOFTWALK_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   add_executable(softwalk-bench ${SOFTWALK_BENCH_SOURCES})
   target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config softwalk_hal_mujoco
-    softwalk_sim benchmark::benchmark softwalk_warnings)
+    softwalk_sim softwalk_telemetry benchmark::benchmark softwalk_warnings)
   target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
 endif()

@@ -13,10 +13,11 @@ pkgs=(
   libnlopt-cxx-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libosmesa6-dev liblodepng-dev       # offscreen rendering and PNG output
+  imagemagick                         # the rendered walk's GIF
   python3-numpy python3-matplotlib    # plots from logs
 )
 if [[ "${1:-}" == "--extra" ]]; then
-  pkgs+=(xvfb imagemagick clang-14 libfuzzer-14-dev libclang-rt-14-dev)
+  pkgs+=(xvfb xdotool clang-14 libfuzzer-14-dev libclang-rt-14-dev)  # lcm-spy screenshots, fuzzing
 fi
 
 missing=()
