@@ -1,6 +1,7 @@
 # Offline tools: identification, plots, the lcm-spy launcher.
 
 if(TARGET softwalk_telemetry)
+  add_subdirectory(identify)
   # softwalk-log-export LOG --csv DIR: the only tool that reads binary logs.
   add_executable(softwalk-log-export softwalk_log_export.cpp)
   target_link_libraries(softwalk-log-export PRIVATE softwalk_telemetry CLI11::CLI11

@@ -149,6 +149,12 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
   estimator_.init(model, robot, config_.estimator, left_sole, right_sole);
   wpg_.init(config_.wpg, stance, 0.0);
   stabilizer_.init(config_.stabilizer);
+  if (config_.zmp_lag_x_s && stabilizer_.zmpCom().setZmpLag(ZmpComTracker::kAxisX, *config_.zmp_lag_x_s) != ZmpComStatus::Ok) {
+    throw std::invalid_argument("identified zmp_lag.x_s is not a valid ZMP lag");
+  }
+  if (config_.zmp_lag_y_s && stabilizer_.zmpCom().setZmpLag(ZmpComTracker::kAxisY, *config_.zmp_lag_y_s) != ZmpComStatus::Ok) {
+    throw std::invalid_argument("identified zmp_lag.y_s is not a valid ZMP lag");
+  }
   ik_.init(model, robot, config_.ik);
 
   // The walk, in the nominal stance's frame; streamed into the WPG when walking starts.

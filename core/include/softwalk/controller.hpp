@@ -75,6 +75,10 @@ struct ControllerConfig {
   EstimatorConfig estimator;
   SafetyConfig safety;
   WalkPlan walk;
+  /// Identified ZMP lag per axis (softwalk-identify), replacing stabilizer.zmp_com's
+  /// zmp_lag_s on that axis when set [s].
+  std::optional<double> zmp_lag_x_s;
+  std::optional<double> zmp_lag_y_s;
 };
 
 /// One tick of everything the controller computed, for telemetry and the harness.

@@ -214,6 +214,10 @@ Scenario loadScenario(const std::string& path) {
   cc.stabilizer_enabled = controller.getBool("stabilizer", true);
   readZmpCom(controller.optionalChild("zmp_com"), cc.stabilizer.zmp_com);
   readAdmittance(controller.optionalChild("admittance"), cc.stabilizer.admittance);
+  std::string identified_path;
+  if (controller.has("identified")) {
+    identified_path = config::resolvePath(config::directoryOf(path), controller.getString("identified"));
+  }
   auto distribution = controller.optionalChild("distribution");
   cc.stabilizer.distribution.sole_margin_m = distribution.getDouble("sole_margin_m", 0.005, 0.0, 0.05);
   distribution.finish();
@@ -231,6 +235,43 @@ Scenario loadScenario(const std::string& path) {
   block.thickness_m = s.soles.thickness_m;
   block.length_m = 2.0 * s.robot.sole.half_length_m;
   block.width_m = 2.0 * s.robot.sole.half_width_m;
+
+  // Values identified by softwalk-identify (docs/identification.md) replace the configured
+  // ZMP lag per axis and the analytic sole stiffness row by row.
+  if (!identified_path.empty()) {
+    if (!config::fileExists(identified_path)) {
+      root.fail("controller.identified", "an existing softwalk-identify YAML", "\"" + identified_path + "\"");
+    }
+    auto id = config::YamlReader::loadFile(identified_path);
+    auto lag = id.optionalChild("zmp_lag");
+    if (lag.has("x_s")) cc.zmp_lag_x_s = lag.getDouble("x_s", 1e-3, 1.0);
+    if (lag.has("y_s")) cc.zmp_lag_y_s = lag.getDouble("y_s", 1e-3, 1.0);
+    lag.getDouble("delay_s", 0.0, 0.0, 1.0);  // reported by the tool; nothing applies it yet
+    lag.finish();
+    auto stiffness = id.optionalChild("sole_stiffness");
+    SoleStiffness mean = soleStiffnessFromElasticBlock(block);
+    double vertical = 0.0, roll = 0.0, pitch = 0.0;
+    int n_vertical = 0, n_roll = 0, n_pitch = 0;
+    for (const char* side : {"left", "right"}) {
+      auto foot = stiffness.optionalChild(side);
+      if (foot.has("vertical_N_per_m")) vertical += foot.getDouble("vertical_N_per_m", 1.0, 1e9), ++n_vertical;
+      if (foot.has("roll_Nm_per_rad")) roll += foot.getDouble("roll_Nm_per_rad", 1e-3, 1e7), ++n_roll;
+      if (foot.has("pitch_Nm_per_rad")) pitch += foot.getDouble("pitch_Nm_per_rad", 1e-3, 1e7), ++n_pitch;
+      foot.finish();
+    }
+    stiffness.finish();
+    // One admittance model serves both feet: the mean of the two identified soles.
+    if (n_vertical) mean.vertical_N_per_m = vertical / n_vertical;
+    if (n_roll) mean.roll_Nm_per_rad = roll / n_roll;
+    if (n_pitch) mean.pitch_Nm_per_rad = pitch / n_pitch;
+    if (n_vertical || n_roll || n_pitch) {
+      cc.stabilizer.admittance.stiffness_source = SoleStiffnessSource::Identified;
+      cc.stabilizer.admittance.identified = mean;
+    }
+    id.optionalChild("fit_quality");     // for the reader, not the controller
+    id.optionalChild("not_determined");
+    id.finish();
+  }
 
   auto fall = root.optionalChild("fall_detection");
   s.fall.max_tilt_deg = fall.getDouble("max_tilt_deg", 30.0, 1.0, 90.0);
