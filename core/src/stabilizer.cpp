@@ -1,6 +1,5 @@
 #include "softwalk/stabilizer.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -87,15 +86,7 @@ void Stabilizer::update(const StabilizerInput& in, StabilizerOutput& out,
     ft.weight_ratio = fd.weight_ratio;
     ft.mu_ref_sole = soleWrenchFromWorld(fd.force_world, fd.cop_sole, in.feet[i].yaw_rad);
     ft.mu_meas_sole = in.mu_measured_sole[i];
-    SoleWrench6d mu_ref = ft.mu_ref_sole;
-    ft.cop_controlled = std::min(mu_ref(SoleRow::kForceZ), ft.mu_meas_sole(SoleRow::kForceZ)) >=
-                        config_.min_cop_control_force_N;
-    if (!ft.cop_controlled) {
-      // No CoP error on a nearly unloaded foot: its orientation offset holds.
-      mu_ref(SoleRow::kCopX) = ft.mu_meas_sole(SoleRow::kCopX);
-      mu_ref(SoleRow::kCopY) = ft.mu_meas_sole(SoleRow::kCopY);
-    }
-    const SoleAdmittanceOutput ao = admittance_[i].update(ft.contact, mu_ref, ft.mu_meas_sole);
+    const SoleAdmittanceOutput ao = admittance_[i].update(ft.contact, ft.mu_ref_sole, ft.mu_meas_sole);
     ft.stiffness_factor = ao.stiffness_factor;
     ft.offset_sole = ao.offset_sole;
     ft.rate_sole = ao.rate_sole;

@@ -121,30 +121,6 @@ TEST(Stabilizer, SingleSupportPutsEverythingOnTheSupportFoot) {
   EXPECT_LT(out.offset_sole[L].norm(), 1e-12);
 }
 
-// An almost unloaded foot (end of a weight transfer) keeps its orientation whatever its
-// CoP reads: its CoP is noise, and driving the ankle on it makes it chatter.
-TEST(Stabilizer, NearlyUnloadedFootHoldsItsOrientation) {
-  Stabilizer st;
-  st.init(paperConfig());
-  StabilizerInput in = restingDsp({0.0, 0.0}, 0.0);
-  // The ZMP is at the right foot: the left foot is asked for almost nothing.
-  in.desired.zmp_pos_world = in.feet[R].center_world + Eigen::Vector2d(0.0, 0.03);
-  in.desired.com_pos_world = in.desired.zmp_pos_world;
-  in.measured = in.desired;
-  in.mu_measured_sole[L](SoleRow::kForceZ) = 12.0;
-  in.mu_measured_sole[R](SoleRow::kForceZ) = kMass * kG - 12.0;
-  StabilizerOutput out;
-  StabilizerTelemetry tel;
-  for (int k = 0; k < 40; ++k) {
-    in.mu_measured_sole[L](SoleRow::kCopX) = (k % 2 ? 0.05 : -0.05);  // noise on the CoP
-    in.mu_measured_sole[L](SoleRow::kCopY) = (k % 3 ? 0.03 : -0.04);
-    st.update(in, out, tel);
-    EXPECT_FALSE(tel.feet[L].cop_controlled);
-    EXPECT_LT(out.offset_sole[L].tail<3>().norm(), 1e-12);
-  }
-  EXPECT_TRUE(tel.feet[R].cop_controlled);
-}
-
 TEST(Stabilizer, ResultsDoNotDependOnWhereTheStanceIs) {
   Stabilizer near_origin, far_away;
   near_origin.init(paperConfig());

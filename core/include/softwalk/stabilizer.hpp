@@ -25,10 +25,6 @@ struct StabilizerConfig {
   ForceDistributionConfig distribution;
   SoleAdmittanceConfig admittance;  ///< the same for both feet
   double mass_kg = 38.0;            ///< M of eq. (11)
-  /// Below this vertical force (reference or measured) a foot's CoP is not controlled: an
-  /// almost unloaded foot's CoP is dominated by noise and its reference jumps as the
-  /// weight ratio nears zero, so turning the foot on it only makes the ankle chatter [N].
-  double min_cop_control_force_N = 30.0;
 };
 
 /// Everything the chain reads in one tick. Feet are the sole frames' ground projections.
@@ -56,7 +52,6 @@ struct StabilizerFootTelemetry {
   SoleAdmittanceStatus status = SoleAdmittanceStatus::NotInitialised;
   bool offset_limited = false;
   bool rate_limited = false;
-  bool cop_controlled = false;  ///< the CoP rows drove the foot this tick
 };
 
 /// Every reference, measurement and output of the three layers for one tick.
