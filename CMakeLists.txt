@@ -59,3 +59,7 @@ add_subdirectory(tools)
 if(SOFTWALK_BUILD_TESTS)
   add_subdirectory(test)
 endif()
+
+# cmake --install: the core, the HAL, the tools, the data and an exported CMake package
+# (find_package(softwalk) then link softwalk::core).
+include(core/install.cmake)

@@ -17,6 +17,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -36,8 +38,23 @@ constexpr int kExitCompleted = 0;
 constexpr int kExitFailed = 1;
 constexpr int kExitUsage = 2;
 
+/// The configuration data: beside an installed binary (<prefix>/share/softwalk/config),
+/// else the source tree it was built from.
+std::string defaultConfigDir() {
+  char exe[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", exe, sizeof(exe) - 1);
+  if (n > 0) {
+    exe[n] = '\0';
+    std::string dir(exe);
+    dir = dir.substr(0, dir.find_last_of('/'));
+    const std::string installed = dir + "/../share/softwalk/config";
+    if (std::ifstream(installed + "/scenarios/standing.yaml")) return installed;
+  }
+  return SOFTWALK_DEFAULT_CONFIG_DIR;
+}
+
 struct Options {
-  std::string scenario = std::string(SOFTWALK_DEFAULT_CONFIG_DIR) + "/scenarios/standing.yaml";
+  std::string scenario = defaultConfigDir() + "/scenarios/standing.yaml";
   unsigned long long seed = 0;
   std::string summary;
   bool quiet = false;

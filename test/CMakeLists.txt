@@ -84,3 +84,8 @@ if(SOFTWALK_BUILD_BENCHMARKS)
     softwalk_sim softwalk_telemetry benchmark::benchmark softwalk_warnings)
   target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
 endif()
+
+# cmake --install into a scratch prefix, then an outside project built against it.
+add_test(NAME install.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_consumer.sh
+  ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND})
+set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
