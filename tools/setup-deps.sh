@@ -14,7 +14,7 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libosmesa6-dev liblodepng-dev       # offscreen rendering and PNG output
   imagemagick                         # the rendered walk's GIF
-  python3-numpy python3-matplotlib    # plots from logs
+  python3-numpy python3-matplotlib python3-yaml  # plots from logs, identification checks
 )
 if [[ "${1:-}" == "--extra" ]]; then
   pkgs+=(xvfb xdotool clang-14 libfuzzer-14-dev libclang-rt-14-dev)  # lcm-spy screenshots, fuzzing

@@ -28,7 +28,7 @@ cp "$tmp/stand.lcmlog" "$tmp/corrupt.lcmlog"
 head -c 4096 /dev/urandom | dd of="$tmp/corrupt.lcmlog" bs=1 seek=$((size / 3)) conv=notrunc 2> /dev/null
 expect2 corrupt "" --log "$tmp/corrupt.lcmlog"
 # A foreign LCM log: valid LCM event framing (sync word 0xEDA1DA01), unknown channel.
-python3 - "$tmp/foreign.lcmlog" <<'PY'
+/usr/bin/python3 - "$tmp/foreign.lcmlog" <<'PY'
 import struct, sys
 with open(sys.argv[1], 'wb') as f:
     for i in range(10):

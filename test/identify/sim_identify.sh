@@ -14,7 +14,7 @@ set +e
 set -e
 end=$(date +%s.%N)
 [ $rc -le 1 ] || { echo "FAIL: softwalk-identify exit $rc"; exit 1; }
-python3 - "$tmp/summary.json" "$tmp/id.yaml" "$start" "$end" <<'PY'
+/usr/bin/python3 - "$tmp/summary.json" "$tmp/id.yaml" "$start" "$end" <<'PY'
 import json, sys, yaml
 summary = json.load(open(sys.argv[1])); ident = yaml.safe_load(open(sys.argv[2]))
 ok = True
