@@ -1,4 +1,5 @@
 #include "telemetry_log.hpp"
+#include "telemetry_publisher.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -60,40 +61,8 @@ const std::array<LogChannelInfo, kNumLogChannels>& channelTable() {
 
 int channelIndex(LogChannel c) { return static_cast<int>(c); }
 
-// ---- conversions into the messages (no allocation: fixed arrays or presized vectors) ----
-
-void copy3(double (&dst)[3], const Eigen::Vector3d& v) {
-  for (int i = 0; i < 3; ++i) dst[i] = v[i];
-}
-void copy2(double (&dst)[2], const Eigen::Vector2d& v) {
-  dst[0] = v.x();
-  dst[1] = v.y();
-}
-void copy6(double (&dst)[6], const Eigen::Matrix<double, 6, 1>& v) {
-  for (int i = 0; i < 6; ++i) dst[i] = v[i];
-}
-void copyQuat(double (&dst)[4], const Eigen::Matrix3d& R) {
-  Eigen::Quaterniond q(R);
-  q.normalize();
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // one sign for the same rotation
-  dst[0] = q.w();
-  dst[1] = q.x();
-  dst[2] = q.y();
-  dst[3] = q.z();
-}
-void copyVector(std::vector<double>& dst, const Eigen::VectorXd& v) {
-  for (size_t i = 0; i < dst.size(); ++i) dst[i] = v[static_cast<Eigen::Index>(i)];
-}
-
-void fillCommand(softwalk_lcm::joint_command_t& msg, int64_t utime, int64_t tick,
-                 const hal::JointCommand& cmd) {
-  msg.utime = utime;
-  msg.tick = tick;
-  msg.mode = static_cast<int8_t>(cmd.mode);
-  copyVector(msg.position, cmd.position);
-  copyVector(msg.velocity_ff, cmd.velocity_ff);
-  copyVector(msg.torque_ff, cmd.torque_ff);
-}
+// The messages are filled by telemetry_detail (telemetry_publisher.hpp), shared with the
+// live publisher; here they are only sized.
 
 void resizeJoints(softwalk_lcm::robot_state_t& m, int n) {
   m.num_joints = n;
@@ -290,10 +259,11 @@ void TelemetryLog::open(const std::string& path, const TelemetryLogMetadata& met
                         const TelemetryLogOptions& options) {
   close();
   const int n = static_cast<int>(metadata.joint_names.size());
-  if (n == 0 || n > kMaxLogJoints) {
+  if (n == 0 || n > kMaxSnapshotJoints) {
     throw std::invalid_argument("telemetry log " + path + ": " + std::to_string(n) +
-                                " joint names (need 1 to " + std::to_string(kMaxLogJoints) + ")");
+                                " joint names (need 1 to " + std::to_string(kMaxSnapshotJoints) + ")");
   }
+  if (!snapshot_) snapshot_ = std::make_unique<TelemetrySnapshot>();
   if (!(metadata.control_period_s > 0.0) || !std::isfinite(metadata.control_period_s)) {
     throw std::invalid_argument("telemetry log " + path + ": control_period_s must be > 0");
   }
@@ -408,187 +378,26 @@ bool TelemetryLog::record(int64_t tick, int64_t stamp_ns, const hal::RobotState&
   }
   const int64_t utime = stamp_ns / 1000;
 
-  // Robot state.
-  {
-    auto& m = robot_state_;
-    m.utime = utime;
-    m.tick = tick;
-    copyVector(m.joint_position, state.joint_position);
-    copyVector(m.joint_velocity, state.joint_velocity);
-    copyVector(m.joint_torque, state.joint_torque);
-    for (Eigen::Index i = 0; i < n; ++i) m.joint_valid[static_cast<size_t>(i)] = state.joint_valid[i];
-    const hal::ForceTorqueSample none{};
-    const hal::ForceTorqueSample& left = state.force_torque.size() > 0 ? state.force_torque[0] : none;
-    const hal::ForceTorqueSample& right = state.force_torque.size() > 1 ? state.force_torque[1] : none;
-    copy3(m.ft_left_force, left.force_sensor);
-    copy3(m.ft_left_torque, left.torque_sensor);
-    m.ft_left_valid = left.valid;
-    copy3(m.ft_right_force, right.force_sensor);
-    copy3(m.ft_right_torque, right.torque_sensor);
-    m.ft_right_valid = right.valid;
-    const Eigen::Quaterniond& q = state.imu.orientation_world_imu;
-    m.imu_orientation_wxyz[0] = q.w();
-    m.imu_orientation_wxyz[1] = q.x();
-    m.imu_orientation_wxyz[2] = q.y();
-    m.imu_orientation_wxyz[3] = q.z();
-    copy3(m.imu_angular_velocity, state.imu.angular_velocity_imu);
-    copy3(m.imu_linear_acceleration, state.imu.linear_acceleration_imu);
-    m.imu_valid = state.imu.valid;
+  // One conversion for the log and the live publisher (telemetry_publisher.hpp).
+  using namespace telemetry_detail;
+  TelemetrySnapshot& snap = *snapshot_;
+  captureSnapshot(snap, num_joints_, tick, stamp_ns, state, desired, applied, tel, est, truth);
+  const bool measured = options_.record_tick_duration && std::isfinite(tick_duration_us);
+  if (measured) {
+    max_tick_duration_us_ = std::max(max_tick_duration_us_, tick_duration_us);
+    if (tick_duration_us > period_us_) ++overruns_;
   }
-  fillCommand(desired_, utime, tick, desired);
-  fillCommand(applied_, utime, tick, applied);
+  snap.tick_duration_us = measured ? tick_duration_us : 0.0;
+  snap.max_tick_duration_us = max_tick_duration_us_;
+  snap.overruns = overruns_;
 
-  // Stabilizer.
-  {
-    auto& m = stabilizer_;
-    const StabilizerTelemetry& st = tel.stabilizer;
-    m.utime = utime;
-    m.tick = tick;
-    m.active = tel.stabilizer_active;
-    m.phase = static_cast<int8_t>(tel.reference.phase);
-    // Support area: bounding interval of the rectangles of the soles the reference has on
-    // the ground, at their estimated poses.
-    double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    double hi[2] = {-lo[0], -lo[1]};
-    for (Side s : kSides) {
-      if (!inContact(tel.reference.phase, s)) continue;
-      const Eigen::Isometry3d& X = est[s].sole_pose_world;
-      const double yaw = std::atan2(X.linear()(1, 0), X.linear()(0, 0));
-      const double c = std::abs(std::cos(yaw)), sn = std::abs(std::sin(yaw));
-      const double half[2] = {c * sole_.half_length_m + sn * sole_.half_width_m,
-                              sn * sole_.half_length_m + c * sole_.half_width_m};
-      for (int a = 0; a < 2; ++a) {
-        lo[a] = std::min(lo[a], X.translation()[a] - half[a]);
-        hi[a] = std::max(hi[a], X.translation()[a] + half[a]);
-      }
-    }
-    for (int a = 0; a < 2; ++a) {
-      const bool any = lo[a] <= hi[a];
-      m.support_min_world[a] = any ? lo[a] : std::numeric_limits<double>::quiet_NaN();
-      m.support_max_world[a] = any ? hi[a] : std::numeric_limits<double>::quiet_NaN();
-    }
-    copy3(m.com_ref_world, tel.reference.com_pos_world);
-    copy3(m.com_vel_ref_world, tel.reference.com_vel_world);
-    copy3(m.com_measured_world, est.com_pos_world);
-    copy3(m.com_vel_measured_world, est.com_vel_world);
-    copy2(m.zmp_ref_world, tel.reference.zmp_world);
-    copy2(m.zmp_measured_world, est.zmp_world.head<2>());
-    m.zmp_measured_valid = est.zmp_valid;
-    m.ground_height_world = est.ground_height_world;
-    copy2(m.com_error, st.com_error);
-    copy2(m.integral, st.integral);
-    copy2(m.zmp_control_world, st.zmp_control_world);
-    m.zmp_com_status = static_cast<int8_t>(st.zmp_com_status);
-    copy2(m.zmp_feasible_world, st.zmp_feasible_world);
-    copy3(m.net_force_ref_world, st.force_world);
-    copy3(m.net_force_measured_world, est.net_force_world);
-    m.distribution_flags = static_cast<int32_t>(st.distribution_flags);
-    for (int i = 0; i < 2; ++i) {
-      const StabilizerFootTelemetry& f = st.feet[static_cast<size_t>(i)];
-      const FootEstimate& e = est.foot[static_cast<size_t>(i)];
-      m.contact_phase[i] = static_cast<int8_t>(f.contact);
-      m.contact_detected[i] = e.contact;
-      copy3(m.force_ref_world[i], f.force_ref_world);
-      copy3(m.force_measured_world[i], e.force_world);
-      copy2(m.cop_ref_world[i], f.cop_ref_world);
-      copy3(m.cop_measured_world[i], e.cop_world);
-      m.cop_measured_valid[i] = e.cop_valid;
-      m.weight_ratio[i] = f.weight_ratio;
-      copy6(m.wrench_ref_sole[i], f.mu_ref_sole);
-      copy6(m.wrench_measured_sole[i], f.mu_meas_sole);
-      m.stiffness_factor[i] = f.stiffness_factor;
-      copy6(m.offset_sole[i], f.offset_sole);
-      copy6(m.offset_rate_sole[i], f.rate_sole);
-      m.offset_limited[i] = f.offset_limited;
-      m.rate_limited[i] = f.rate_limited;
-      m.admittance_status[i] = static_cast<int8_t>(f.status);
-    }
-  }
-
-  // Controller status.
-  {
-    auto& m = status_;
-    m.utime = utime;
-    m.tick = tick;
-    m.state = static_cast<int8_t>(tel.state);
-    m.safety_event = static_cast<int8_t>(tel.safety_event);
-    m.tilt_deg = tel.tilt_deg;
-    m.com_support_distance_m = tel.com_support_distance_m;
-    m.steps_completed = tel.steps_completed;
-    m.walk_finished = tel.walk_finished;
-    m.step_index = tel.reference.step_index;
-    m.pending_steps = tel.reference.pending_steps;
-    m.reference_time_s = tel.reference.time_s;
-    m.swinging = tel.reference.swinging;
-    m.swing_side = static_cast<int8_t>(index(tel.reference.swing_side));
-    m.swing_progress = tel.reference.swing_progress;
-    m.ik_flags = static_cast<int32_t>(tel.ik.flags);
-    m.ik_iterations = tel.ik.iterations;
-    m.ik_factorizations = tel.ik.factorizations;
-    for (int i = 0; i < 2; ++i) {
-      const auto si = static_cast<size_t>(i);
-      m.ik_sole_position_error_m[i] = tel.ik.sole_position_error_m[si];
-      m.ik_sole_orientation_error_rad[i] = tel.ik.sole_orientation_error_rad[si];
-      copy3(m.sole_target_position_world[i], tel.sole_target_world[si].translation());
-      copyQuat(m.sole_target_orientation_wxyz[i], tel.sole_target_world[si].linear());
-      m.ft_valid[i] = est.foot[si].ft_valid;
-      m.anchor[i] = est.foot[si].anchor;
-    }
-    m.ik_com_error_m = tel.ik.com_error_m;
-    m.ik_torso_orientation_error_rad = tel.ik.torso_orientation_error_rad;
-    m.ik_pelvis_orientation_error_rad = tel.ik.pelvis_orientation_error_rad;
-    m.ik_posture_error_rms_rad = tel.ik.posture_error_rms_rad;
-    m.ik_cost = tel.ik.cost;
-    m.has_estimate = est.has_estimate;
-    m.kinematics_valid = est.kinematics_valid;
-    m.imu_valid = est.imu_valid;
-    m.zmp_valid = est.zmp_valid;
-    m.contact_mismatch = est.contact_mismatch;
-    m.anchor_fallback = est.anchor_fallback;
-    copy3(m.base_position_world, est.base_pose_world.translation());
-    copyQuat(m.base_orientation_wxyz, est.base_pose_world.linear());
-  }
-
-  // Loop timing: wall clock only on request (reproducible logs otherwise).
-  {
-    auto& m = timing_;
-    m.utime = utime;
-    m.tick = tick;
-    m.period_us = period_us_;
-    m.duration_measured = options_.record_tick_duration;
-    if (options_.record_tick_duration && std::isfinite(tick_duration_us)) {
-      max_tick_duration_us_ = std::max(max_tick_duration_us_, tick_duration_us);
-      if (tick_duration_us > period_us_) ++overruns_;
-      m.tick_duration_us = tick_duration_us;
-    } else {
-      m.tick_duration_us = 0.0;
-    }
-    m.max_tick_duration_us = max_tick_duration_us_;
-    m.overruns = overruns_;
-  }
-
-  // Ground truth.
-  {
-    auto& m = truth_;
-    m.utime = truth.stamp_ns / 1000;
-    m.tick = tick;
-    copy3(m.base_position_world, truth.base_pose_world.translation());
-    copyQuat(m.base_orientation_wxyz, truth.base_pose_world.linear());
-    copy3(m.base_linear_velocity_world, truth.base_linear_velocity_world);
-    copy3(m.base_angular_velocity_world, truth.base_angular_velocity_world);
-    copy3(m.com_position_world, truth.com_pos_world);
-    copy3(m.com_velocity_world, truth.com_vel_world);
-    for (int i = 0; i < 2; ++i) {
-      const auto si = static_cast<size_t>(i);
-      copy3(m.sole_position_world[i], truth.sole_pose_world[si].translation());
-      copyQuat(m.sole_orientation_wxyz[i], truth.sole_pose_world[si].linear());
-      copy3(m.contact_force_world[i], truth.contact_force_world[si]);
-      m.contact_count[i] = truth.contact_count[si];
-      m.sole_mean_compression_m[i] = truth.sole_mean_compression_m[si];
-      m.sole_max_compression_m[i] = truth.sole_max_compression_m[si];
-      m.pads_in_contact[i] = truth.pads_in_contact[si];
-    }
-  }
+  fillRobotState(robot_state_, utime, snap);
+  fillCommand(desired_, utime, tick, snap.desired);
+  fillCommand(applied_, utime, tick, snap.applied);
+  fillStabilizer(stabilizer_, utime, snap, sole_);
+  fillStatus(status_, utime, snap);
+  fillTiming(timing_, utime, snap, period_us_, options_.record_tick_duration);
+  fillTruth(truth_, snap);
 
   return write(LogChannel::RobotState, utime, robot_state_) &&
          write(LogChannel::CommandDesired, utime, desired_) &&

@@ -49,6 +49,8 @@ struct LogEvent;
 
 namespace softwalk::sim {
 
+struct TelemetrySnapshot;  // telemetry_publisher.hpp
+
 // Channel names. One type per channel (the two command channels share joint_command_t).
 inline constexpr const char* SOFTWALK_ROBOT_STATE = "SOFTWALK_ROBOT_STATE";
 inline constexpr const char* SOFTWALK_COMMAND_DESIRED = "SOFTWALK_COMMAND_DESIRED";
@@ -157,6 +159,7 @@ class TelemetryLog {
   double max_tick_duration_us_ = 0.0;
   std::vector<uint8_t> buffer_;
   std::vector<lcm::LogEvent> events_;  ///< one per channel, channel name set at open
+  std::unique_ptr<TelemetrySnapshot> snapshot_;  ///< this tick's record, allocated at open
 
   softwalk_lcm::robot_state_t robot_state_;
   softwalk_lcm::joint_command_t desired_;

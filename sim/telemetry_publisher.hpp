@@ -283,6 +283,32 @@ inline void copyCommand(TelemetrySnapshot::Command& dst, const hal::JointCommand
   copyJoints(dst.torque_ff, cmd.torque_ff);
 }
 
+/// Copies one tick's inputs into a snapshot (no allocation): the one conversion shared by
+/// the live publisher and the log writer, so that both give the same messages.
+inline void captureSnapshot(TelemetrySnapshot& s, int num_joints, int64_t tick, int64_t stamp_ns,
+                            const hal::RobotState& state, const hal::JointCommand& desired,
+                            const hal::JointCommand& applied, const ControllerTelemetry& telemetry,
+                            const EstimatorOutput& estimate, const hal::SimGroundTruth& truth) {
+  s.tick = tick;
+  s.stamp_ns = stamp_ns;
+  s.num_joints = num_joints;
+  copyJoints(s.joint_position, state.joint_position);
+  copyJoints(s.joint_velocity, state.joint_velocity);
+  copyJoints(s.joint_torque, state.joint_torque);
+  for (Eigen::Index i = 0; i < state.joint_valid.size(); ++i) {
+    s.joint_valid[static_cast<size_t>(i)] = state.joint_valid[i];
+  }
+  for (size_t i = 0; i < 2; ++i) {
+    s.force_torque[i] = i < state.force_torque.size() ? state.force_torque[i] : hal::ForceTorqueSample{};
+  }
+  s.imu = state.imu;
+  copyCommand(s.desired, desired);
+  copyCommand(s.applied, applied);
+  s.telemetry = telemetry;
+  s.estimate = estimate;
+  s.truth = truth;
+}
+
 inline void fillCommand(softwalk_lcm::joint_command_t& m, int64_t utime, int64_t tick,
                         const TelemetrySnapshot::Command& c) {
   m.utime = utime;
@@ -594,23 +620,8 @@ inline PushResult TelemetryPublisher::push(int64_t tick, int64_t stamp_ns, const
     dropped_.fetch_add(1, std::memory_order_relaxed);
     return PushResult::Dropped;
   }
-  s->tick = tick;
-  s->stamp_ns = stamp_ns;
+  captureSnapshot(*s, num_joints_, tick, stamp_ns, state, desired, applied, telemetry, estimate, truth);
   s->channel_mask = mask;
-  s->num_joints = num_joints_;
-  copyJoints(s->joint_position, state.joint_position);
-  copyJoints(s->joint_velocity, state.joint_velocity);
-  copyJoints(s->joint_torque, state.joint_torque);
-  for (Eigen::Index i = 0; i < n; ++i) s->joint_valid[static_cast<size_t>(i)] = state.joint_valid[i];
-  for (size_t i = 0; i < 2; ++i) {
-    s->force_torque[i] = i < state.force_torque.size() ? state.force_torque[i] : hal::ForceTorqueSample{};
-  }
-  s->imu = state.imu;
-  copyCommand(s->desired, desired);
-  copyCommand(s->applied, applied);
-  s->telemetry = telemetry;
-  s->estimate = estimate;
-  s->truth = truth;
   const bool measured = options_.record_tick_duration && std::isfinite(tick_duration_us);
   s->tick_duration_us = measured ? tick_duration_us : 0.0;
   s->max_tick_duration_us = max_tick_duration_us_;
