@@ -12,6 +12,19 @@ const char* toString(ServoMode mode) {
   return "unknown";
 }
 
+const char* toString(JointStatus status) {
+  switch (status) {
+    case JointStatus::Ok: return "ok";
+    case JointStatus::Stale: return "stale";
+    case JointStatus::LinkErrors: return "link_errors";
+    case JointStatus::BusOff: return "bus_off";
+    case JointStatus::ServoHold: return "servo_hold";
+    case JointStatus::ServoFault: return "servo_fault";
+    case JointStatus::ServoOff: return "servo_off";
+  }
+  return "unknown";
+}
+
 const char* toString(HalStatus status) {
   switch (status) {
     case HalStatus::Ok: return "ok";

@@ -102,6 +102,9 @@ const char* toString(SafetyEventKind kind) {
     case SafetyEventKind::HoldLost: return "hold_lost";
     case SafetyEventKind::FaultPersisted: return "fault_persisted";
     case SafetyEventKind::Requested: return "requested";
+    case SafetyEventKind::LinkErrors: return "link_errors";
+    case SafetyEventKind::BusOff: return "bus_off";
+    case SafetyEventKind::ServoSafeState: return "servo_safe_state";
     case SafetyEventKind::kCount: break;
   }
   return "unknown";
@@ -333,7 +336,8 @@ HalStatus SafetyFilter::read(RobotState& state) {
   const HalStatus st = backend_.read(state);
   const bool sized = state.joint_position.size() == n_ && state.joint_velocity.size() == n_ &&
                      state.joint_torque.size() == n_ && state.joint_stamp_ns.size() == n_ &&
-                     state.joint_valid.size() == n_;
+                     state.joint_valid.size() == n_ &&
+                     state.joint_status.size() == static_cast<size_t>(n_);
   if (backend_.lifecycleState() != LifecycleState::Active) {
     // Inactive: no checks, but remember where the joints are for a write before any read.
     if (st == HalStatus::Ok && sized) {
@@ -412,6 +416,28 @@ void SafetyFilter::checkState(const RobotState& state) {
     if (joint_stale_ticks_[k] >= c.joint_stale_ticks)
       raise(SafetyEventKind::JointStale, SafeLevel::DampedHold, i, joint_stale_ticks_[k],
             c.joint_stale_ticks);
+    // The backend's word on the joint. These are latched by the backend or the servo, so
+    // they raise an event but do not count as a persisting fault (escalation would only
+    // punish the latch); the value is the status code.
+    const JointStatus js = state.joint_status[k];
+    const double code = static_cast<double>(static_cast<uint8_t>(js));
+    switch (js) {
+      case JointStatus::Ok:
+      case JointStatus::Stale: break;  // judged by joint_valid and the stamps above
+      case JointStatus::LinkErrors:
+        raise(SafetyEventKind::LinkErrors, SafeLevel::DampedHold, i, code, 0.0);
+        break;
+      case JointStatus::BusOff:
+        raise(SafetyEventKind::BusOff, SafeLevel::DampedHold, i, code, 0.0);
+        break;
+      case JointStatus::ServoHold:
+        raise(SafetyEventKind::ServoSafeState, SafeLevel::DampedHold, i, code, 0.0);
+        break;
+      case JointStatus::ServoFault:
+      case JointStatus::ServoOff:
+        raise(SafetyEventKind::ServoFault, SafeLevel::ServoOff, i, code, 0.0);
+        break;
+    }
     if (!state.joint_valid[i]) continue;  // its values mean nothing
 
     const double q = state.joint_position[i];

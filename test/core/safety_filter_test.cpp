@@ -62,6 +62,7 @@ class FakeHal final : public RobotHal {
     state.joint_torque = next.joint_torque;
     state.joint_stamp_ns = next.joint_stamp_ns;
     state.joint_valid = next.joint_valid;
+    state.joint_status = next.joint_status;
     for (size_t k = 0; k < state.force_torque.size(); ++k) state.force_torque[k] = next.force_torque[k];
     state.imu = next.imu;
     return HalStatus::Ok;
@@ -725,6 +726,42 @@ TEST(SafetyFilter, OnlyServoFaultsReachServoOff) {
     EXPECT_NE(rig.filter.level(), SafeLevel::ServoOff) << scenario;
     EXPECT_NE(rig.fake.received.mode, ServoMode::Off) << scenario;
   }
+}
+
+TEST(SafetyFilter, BackendJointStatusReachesItsTier) {
+  // Link errors, bus-off and a servo's own safe state are level 1 and stay there (the
+  // backend latches them; escalating would only punish the latch); a servo fault or an
+  // unrequested power-off is level 3.
+  struct Case {
+    JointStatus status;
+    SafetyEventKind kind;
+    SafeLevel level;
+  };
+  const Case cases[] = {
+      {JointStatus::LinkErrors, SafetyEventKind::LinkErrors, SafeLevel::DampedHold},
+      {JointStatus::BusOff, SafetyEventKind::BusOff, SafeLevel::DampedHold},
+      {JointStatus::ServoHold, SafetyEventKind::ServoSafeState, SafeLevel::DampedHold},
+      {JointStatus::ServoFault, SafetyEventKind::ServoFault, SafeLevel::ServoOff},
+      {JointStatus::ServoOff, SafetyEventKind::ServoFault, SafeLevel::ServoOff},
+  };
+  for (const Case& c : cases) {
+    Rig rig;
+    rig.tick();
+    ASSERT_EQ(rig.filter.level(), SafeLevel::Normal);
+    rig.fake.next.joint_status[1] = c.status;
+    rig.tick();
+    EXPECT_EQ(rig.filter.level(), c.level) << toString(c.status);
+    EXPECT_EQ(rig.filter.status().first_event.kind, c.kind) << toString(c.status);
+    EXPECT_EQ(rig.filter.status().first_event.joint, 1);
+    for (int k = 0; k < 300; ++k) rig.tick();
+    EXPECT_EQ(rig.filter.level(), c.level) << toString(c.status);
+    EXPECT_EQ(rig.count(c.kind), 1) << "a status held for many ticks is one event";
+  }
+  // Stale is judged by joint_valid and the stamps alone: the status by itself trips nothing.
+  Rig rig;
+  rig.fake.next.joint_status[2] = JointStatus::Stale;
+  for (int k = 0; k < 20; ++k) rig.tick();
+  EXPECT_EQ(rig.filter.level(), SafeLevel::Normal);
 }
 
 TEST(SafetyFilter, RequestedSafeStateRaisesNeverLowers) {

@@ -468,7 +468,8 @@ HalStatus MujocoHal::read(RobotState& state) {
   const auto n = static_cast<Eigen::Index>(desc_.joint_names.size());
   if (state.joint_position.size() != n || state.joint_velocity.size() != n ||
       state.joint_torque.size() != n || state.joint_stamp_ns.size() != n ||
-      state.joint_valid.size() != n || state.force_torque.size() != ft_force_adr_.size())
+      state.joint_valid.size() != n || state.joint_status.size() != static_cast<size_t>(n) ||
+      state.force_torque.size() != ft_force_adr_.size())
     return fail("read: RobotState not sized with resize(num_joints, num_ft_sensors)");
 
   const int64_t now = clock_.nowNs();
@@ -482,6 +483,7 @@ HalStatus MujocoHal::read(RobotState& state) {
     state.joint_torque[i] = data_->actuator_force[a];
     state.joint_stamp_ns[i] = now;
     state.joint_valid[i] = true;
+    state.joint_status[static_cast<size_t>(i)] = JointStatus::Ok;
   }
   const mjtNum* sd = data_->sensordata;
   for (size_t k = 0; k < ft_force_adr_.size(); ++k) {

@@ -8,7 +8,9 @@
 //   read()   finite values (joints, F/T, IMU), measured position / velocity / effort limits,
 //            tracking error |q_meas - q_cmd| for N ticks, joints invalid or not refreshed
 //            (stale, then servo fault), state stamps not advancing (stale) or jumping by
-//            more than k control periods (loop timing).
+//            more than k control periods (loop timing), the backend's per-joint status
+//            (link errors, bus-off, a servo's own safe state: level 1; a servo fault or
+//            an unrequested power-off: level 3).
 //   write()  finite values and a known mode, commanded position within the limits (minus a
 //            margin), commanded velocity (change per tick and feed-forward), commanded
 //            acceleration (second difference), feed-forward torque.
@@ -17,7 +19,8 @@
 //   1 DampedHold         any check above: hold the last safe position, low stiffness.
 //   2 ZeroTorqueDamping  the hold cannot be held (tracking error in hold for N ticks) or a
 //                        state fault persists in level 1 for escalate_ticks.
-//   3 Off                servo faults only (a joint invalid for servo_fault_ticks).
+//   3 Off                servo faults only (a servo reporting a fault or power loss, or a
+//                        joint invalid for servo_fault_ticks).
 // A biped with servos off falls, so Off is kept for faults where powering the servo is
 // worse than falling (hrpsys practice).
 //
@@ -75,7 +78,11 @@ enum class SafetyEventKind : uint8_t {
   HoldLost = 18,        ///< tracking error in DampedHold beyond the hold limit for N ticks
   FaultPersisted = 19,  ///< a state fault still present escalate_ticks after level 1
   Requested = 20,       ///< requestSafeState() (operator, runner, signal handler)
-  kCount = 21,
+  // Backend statuses (RobotState::joint_status).
+  LinkErrors = 21,      ///< a joint's frames corrupted, duplicated or late beyond tolerance
+  BusOff = 22,          ///< a joint's bus went bus-off
+  ServoSafeState = 23,  ///< a servo latched a safe state of its own (watchdog timeout, e-stop)
+  kCount = 24,
 };
 constexpr std::size_t kNumSafetyEventKinds = static_cast<std::size_t>(SafetyEventKind::kCount);
 

@@ -40,6 +40,22 @@ struct ImuSample {
   bool valid = false;
 };
 
+/// What a backend knows about a joint beyond its values: the servo's and the link's word.
+/// The safety filter turns every status but Ok and Stale into a safety event (Stale is
+/// judged by joint_valid and the stamps). Values are stable: they go into logs.
+enum class JointStatus : uint8_t {
+  Ok = 0,
+  Stale = 1,       ///< no fresh sample this tick (joint_valid is false)
+  LinkErrors = 2,  ///< its frames were corrupted, duplicated or late beyond the backend's
+                   ///< tolerance (the values may still be valid)
+  BusOff = 3,      ///< its bus went bus-off (latched by the backend)
+  ServoHold = 4,   ///< the servo latched a safe state of its own (watchdog timeout, e-stop)
+  ServoFault = 5,  ///< the servo reports a fault (fault bits, fault state)
+  ServoOff = 6,    ///< the power stage is off though not commanded off (power fault)
+};
+
+const char* toString(JointStatus status);
+
 /// What the HAL read from the robot in one tick.
 struct RobotState {
   int64_t stamp_ns = 0;                 ///< time of this read() [ns], from the HAL's clock
@@ -48,6 +64,7 @@ struct RobotState {
   Eigen::VectorXd joint_torque;         ///< [Nm] as the servo reports or estimates it
   Eigen::Matrix<int64_t, Eigen::Dynamic, 1> joint_stamp_ns;  ///< per-joint sample time [ns]
   Eigen::Array<bool, Eigen::Dynamic, 1> joint_valid;         ///< false: stale or faulty
+  std::vector<JointStatus> joint_status;  ///< per joint; all Ok for backends without one
   std::vector<ForceTorqueSample> force_torque;  ///< one per HalDescription::ft_sensor_frames
   ImuSample imu;
 
@@ -57,6 +74,7 @@ struct RobotState {
     joint_torque.setZero(num_joints);
     joint_stamp_ns.setZero(num_joints);
     joint_valid.setConstant(num_joints, false);
+    joint_status.assign(static_cast<size_t>(num_joints), JointStatus::Ok);
     force_torque.assign(static_cast<size_t>(num_ft_sensors), ForceTorqueSample{});
   }
 };
