@@ -33,10 +33,19 @@ target_link_libraries(softwalk_render PUBLIC mujoco::mujoco
   PRIVATE PkgConfig::OSMESA ${LODEPNG_LIBRARY} softwalk_warnings)
 target_compile_definitions(softwalk_render PUBLIC SOFTWALK_HAVE_RENDERER=1)
 
+# The servo side of the CAN protocol on the simulated robot (softwalk-sim --hal can).
+if(TARGET softwalk_hal_mujoco AND TARGET softwalk_hal_can)
+  add_library(softwalk_can_emulator STATIC servo_emulator.cpp)
+  target_include_directories(softwalk_can_emulator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+  target_link_libraries(softwalk_can_emulator
+    PUBLIC softwalk_hal_mujoco softwalk_hal_can softwalk_core PRIVATE softwalk_warnings)
+endif()
+
 if(TARGET softwalk_hal_mujoco)
   add_executable(softwalk-sim softwalk_sim_main.cpp summary.cpp)
   target_link_libraries(softwalk-sim PRIVATE softwalk_sim softwalk_hal_mujoco softwalk_config
-    softwalk_core softwalk_telemetry softwalk_render CLI11::CLI11 softwalk_warnings)
+    softwalk_core softwalk_telemetry softwalk_render softwalk_can_emulator CLI11::CLI11
+    softwalk_warnings)
   target_compile_definitions(softwalk-sim PRIVATE
     SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
     SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")

@@ -1,5 +1,8 @@
-// softwalk-sim: runs a scenario with the controller in the loop through the MuJoCo HAL,
-// in lockstep, and writes a summary.
+// softwalk-sim: runs a scenario with the controller in the loop, in lockstep, and writes a
+// summary. The controller reaches the simulated robot through the safety filter and one of
+// the HALs: the MuJoCo HAL directly, the CAN HAL over socketpairs to the servo emulator
+// (--hal can), or the LCM HAL to the simulator as its bridge (--hal lcm). A scenario with
+// can.faults runs one episode per fault and judges each.
 //
 // Exit codes: 0 the scenario completed, 1 the run failed (the robot fell or the HAL
 // failed), 2 usage or configuration error.
@@ -11,6 +14,8 @@
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
 #include "softwalk/geometry2d.hpp"
+#include "servo_emulator.hpp"
+#include "softwalk/hal/can/can_hal.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
 #include "softwalk/hal/safety_filter.hpp"
 #include "softwalk/kinematics.hpp"
@@ -64,6 +69,8 @@ struct Options {
   std::string lcm_url;
   std::string render_dir;
   double render_fps = 10.0;
+  std::string hal = "mujoco";
+  int fault = -1;
 };
 
 std::string fileText(const std::string& path) {
@@ -160,51 +167,56 @@ int fail(const std::string& message, int code) {
   return code;
 }
 
-}  // namespace
+/// How a run talks to the simulated robot.
+enum class HalKind { Mujoco, Can, Lcm };
 
-int main(int argc, char** argv) {
-  Options opt;
-  CLI::App app{
-      "softwalk-sim: run a scenario with the softwalk controller in the loop (MuJoCo, lockstep).\n"
-      "Exit codes: 0 completed, 1 failed (fell or HAL error), 2 usage or configuration error."};
-  app.add_option("--scenario", opt.scenario, "Scenario YAML (config/scenarios/*.yaml)")
-      ->capture_default_str();
-  app.add_option("--seed", opt.seed, "Seed for everything random in the scenario")
-      ->capture_default_str();
-  app.add_option("--summary", opt.summary, "Write the run summary as JSON to FILE ('-' for stdout)");
-  app.add_flag("--open-loop", opt.open_loop,
-               "Stabilizer off: WPG references straight to the whole-body kinematics (the "
-               "paper's baseline)");
-  app.add_option("--log", opt.log,
-                 "Write the telemetry of every tick as an LCM event log to FILE (simulated time "
-                 "stamps; the same scenario and seed give the same file)");
-  app.add_flag("--log-timing", opt.log_timing,
-               "Also put the wall-clock tick durations in the log (then it is not reproducible)");
-  app.add_option("--lcm-url", opt.lcm_url,
-                 "Publish the telemetry live on this LCM URL while the simulation runs, e.g. "
-                 "'udpm://239.255.76.67:7667?ttl=0' (watch it with tools/lcm-spy)");
-  app.add_option("--render", opt.render_dir,
-                 "Write offscreen-rendered PNG frames of the run and walk.gif to DIR (a camera "
-                 "following the robot; the simulation is the same with or without it)");
-  app.add_option("--render-fps", opt.render_fps, "Frames per second of simulated time for --render")
-      ->capture_default_str()
-      ->check(CLI::Range(1.0, 200.0));
-  app.add_flag("--quiet,-q", opt.quiet, "No progress output");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return kExitUsage;
-  }
+HalKind halKindOf(const std::string& s) {
+  if (s == "can") return HalKind::Can;
+  if (s == "lcm") return HalKind::Lcm;
+  return HalKind::Mujoco;
+}
 
-  softwalk::Scenario scenario;
-  try {
-    scenario = softwalk::loadScenario(opt.scenario);
-  } catch (const softwalk::ConfigError& e) {
-    return fail(e.what(), kExitUsage);
+/// Servo settings the CAN HAL writes into each servo: the simulated servo's gains (the
+/// same robot description), the URDF's limits.
+std::vector<std::pair<std::string, softwalk::hal::can::ServoSettings>> servoSettings(
+    const softwalk::KinematicModel& model, const softwalk::RobotDescription& robot) {
+  std::vector<std::pair<std::string, softwalk::hal::can::ServoSettings>> out;
+  for (int i = 0; i < model.numJoints(); ++i) {
+    const std::string& name = model.jointNames()[static_cast<size_t>(i)];
+    const softwalk::ServoModel& servo = robot.servoFor(name);
+    softwalk::hal::can::ServoSettings s;
+    s.kp_Nm_per_rad = servo.kp_Nm_per_rad;
+    s.kd_Nms_per_rad = servo.kd_Nms_per_rad;
+    s.hold_kd_Nms_per_rad = servo.kd_Nms_per_rad;
+    s.torque_limit_Nm = std::isfinite(model.jointEffortLimit()[i]) ? model.jointEffortLimit()[i] : 327.67;
+    s.position_min_rad = std::max(-7.0, model.jointLower()[i]);
+    s.position_max_rad = std::min(7.0, model.jointUpper()[i]);
+    s.velocity_limit_radps =
+        std::isfinite(model.jointVelocityLimit()[i]) ? model.jointVelocityLimit()[i] : 50.0;
+    out.emplace_back(name, s);
   }
+  return out;
+}
+
+bool stateFinite(const softwalk::hal::RobotState& st) {
+  for (Eigen::Index i = 0; i < st.joint_position.size(); ++i)
+    if (st.joint_valid[i] && (!std::isfinite(st.joint_position[i]) || !std::isfinite(st.joint_velocity[i])))
+      return false;
+  return true;
+}
+
+bool commandFinite(const softwalk::hal::JointCommand& c) {
+  return c.position.allFinite() && c.velocity_ff.allFinite() && c.torque_ff.allFinite();
+}
+
+/// Runs the scenario once, with `fault` injected (CAN only) or as is. Fills `summary`;
+/// `ok` is completion (no fault) or the fault's expectations met. Returns -1, or the exit
+/// code of a usage/configuration error it already reported.
+int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
+               const softwalk::CanFaultConfig* fault, softwalk::sim::JsonSummary& summary, bool& ok) {
+  namespace can = softwalk::hal::can;
+  ok = false;
+  const HalKind hal_kind = halKindOf(opt.hal);
 
   // The controller's model and the simulated robot come from the same URDF.
   std::unique_ptr<softwalk::KinematicModel> model;
@@ -236,38 +248,79 @@ int main(int argc, char** argv) {
   noise.imu_orientation_std_rad = n.imu_orientation_std_rad;
   noise.imu_accel_std_mps2 = n.imu_accel_std_mps2;
   softwalk::hal::MujocoHal sim_hal(hal_options);
-  // The controller talks to the simulator through the same safety filter as to the robot.
+
+  softwalk::hal::HalDescription desc;
+  desc.joint_names = model->jointNames();
+  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
+  desc.imu_frame = scenario.robot.imu_frame;
+  desc.control_period_s = scenario.timing.control_period_s;
+  const Eigen::VectorXd q0 = controller.halfSitting();
+
+  // The backend the controller talks to: the simulator itself, or the CAN HAL over
+  // socketpairs to the servo emulator in front of the simulator.
+  std::unique_ptr<can::CanHal> can_hal;
+  std::unique_ptr<softwalk::sim::ServoEmulator> emulator;
+  softwalk::hal::RobotHal* backend = &sim_hal;
+  if (hal_kind == HalKind::Can) {
+    can::BusMap map;
+    try {
+      map = can::loadBusMap(scenario.can.bus_map_path);
+    } catch (const softwalk::ConfigError& e) {
+      return fail(e.what(), kExitUsage);
+    }
+    // The simulator comes up on its own (it is the robot, powered and standing); the
+    // emulated servos boot Off and wait for the host.
+    if (sim_hal.init(desc) != HalStatus::Ok || sim_hal.configure() != HalStatus::Ok)
+      return fail(std::string("simulator: ") + sim_hal.lastError(), kExitUsage);
+    if (sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok ||
+        sim_hal.activate() != HalStatus::Ok)
+      return fail(std::string("simulator: ") + sim_hal.lastError(), kExitFailed);
+    softwalk::sim::ServoEmulatorOptions eo;
+    eo.map = map;
+    eo.robot = scenario.robot;
+    if (fault) eo.faults = {*fault};
+    eo.noise = scenario.can.noise;
+    eo.seed = opt.seed;
+    emulator = std::make_unique<softwalk::sim::ServoEmulator>(sim_hal, eo);
+    std::vector<can::FrameLink> host_ends(map.buses.size()), device_ends(map.buses.size());
+    std::string error;
+    for (size_t b = 0; b < map.buses.size(); ++b)
+      if (!can::makeFramePair(host_ends[b], device_ends[b], map.buses[b].name, error)) return fail(error, kExitFailed);
+    if (!emulator->start(desc, std::move(device_ends), error)) return fail(error, kExitUsage);
+    can::CanHalOptions co;
+    co.map = map;
+    co.servos = servoSettings(*model, scenario.robot);
+    co.clock = &sim_hal.clock();
+    softwalk::sim::ServoEmulator* emu = emulator.get();
+    co.wait_hook = [emu] { emu->service(); };
+    can_hal = std::make_unique<can::CanHal>(co);
+    can_hal->useLinks(std::move(host_ends));
+    backend = can_hal.get();
+  } else if (hal_kind == HalKind::Lcm) {
+    return fail("--hal lcm: not built in", kExitUsage);
+  }
+
+  // The controller talks to every backend through the same safety filter as to the robot.
   std::unique_ptr<softwalk::hal::SafetyFilter> filter;
   try {
     filter = std::make_unique<softwalk::hal::SafetyFilter>(
-        sim_hal, softwalk::hal::SafetyLimits::fromJointLimits(
-                     model->jointLower(), model->jointUpper(), model->jointVelocityLimit(),
-                     model->jointEffortLimit(), softwalk::hal::SafetyFilterConfig{}));
+        *backend, softwalk::hal::SafetyLimits::fromJointLimits(model->jointLower(), model->jointUpper(),
+                                                    model->jointVelocityLimit(), model->jointEffortLimit(),
+                                                    softwalk::hal::SafetyFilterConfig{}));
   } catch (const std::exception& e) {
     return fail(std::string("safety limits: ") + e.what(), kExitUsage);
   }
   softwalk::hal::RobotHal& hal = *filter;
 
-  softwalk::hal::HalDescription desc;
-  desc.joint_names = model->jointNames();
-  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left,
-                           scenario.robot.ft_sensor_frames.right};
-  desc.imu_frame = scenario.robot.imu_frame;
-  desc.control_period_s = scenario.timing.control_period_s;
-
   if (hal.init(desc) != HalStatus::Ok) return fail(std::string("HAL init: ") + hal.lastError(), kExitUsage);
-  if (hal.configure() != HalStatus::Ok) {
-    return fail(std::string("HAL configure: ") + hal.lastError(), kExitUsage);
-  }
-  const Eigen::VectorXd q0 = controller.halfSitting();
-  // Feet centred on the origin, the lower foot's contact points (pads or sole) on the
-  // terrain under them.
-  if (sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
+  if (hal.configure() != HalStatus::Ok) return fail(std::string("HAL configure: ") + hal.lastError(), kExitUsage);
+  if (hal_kind == HalKind::Mujoco &&
+      sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
+    // Feet centred on the origin, the lower foot's contact points (pads or sole) on the
+    // terrain under them.
     return fail(std::string("HAL initial state: ") + sim_hal.lastError(), kExitFailed);
   }
-  if (hal.activate() != HalStatus::Ok) {
-    return fail(std::string("HAL activate: ") + hal.lastError(), kExitFailed);
-  }
+  if (hal.activate() != HalStatus::Ok) return fail(std::string("HAL activate: ") + hal.lastError(), kExitFailed);
 
   // After configure(): the render context uploads the gravel's final height field.
   softwalk::sim::Renderer renderer;
@@ -289,7 +342,9 @@ int main(int argc, char** argv) {
   applied.resize(model->numJoints());
 
   const double dt = scenario.timing.control_period_s;
-  const long long num_ticks = std::llround(scenario.duration_s / dt);
+  double run_s = scenario.duration_s;
+  if (fault) run_s = std::min(run_s, fault->at_s + scenario.can.episode_after_s);
+  const long long num_ticks = std::llround(run_s / dt);
   const long long progress_every = std::max(1LL, num_ticks / 10);
   std::vector<double> tick_us;
   tick_us.reserve(static_cast<size_t>(num_ticks));
@@ -307,7 +362,8 @@ int main(int argc, char** argv) {
     meta.git_hash = SOFTWALK_GIT_HASH;
     meta.scenario_name = scenario.name;
     meta.config_text = "# " + opt.scenario + "\n" + fileText(opt.scenario) + "\n# robot\n" +
-                       fileText(scenario.robot_path) + (opt.open_loop ? "\n# --open-loop\n" : "");
+                       fileText(scenario.robot_path) + (opt.open_loop ? "\n# --open-loop\n" : "") +
+                       "\n# --hal " + opt.hal + (fault ? "\n# --fault " + std::to_string(opt.fault) : "") + "\n";
     meta.seed = static_cast<int64_t>(opt.seed);
     meta.control_period_s = scenario.timing.control_period_s;
     meta.sole = scenario.robot.sole;
@@ -325,7 +381,9 @@ int main(int argc, char** argv) {
     }
   }
   bool fell = false;
+  double fell_at_s = -1.0;
   bool hal_failed = false;
+  bool non_finite = false;
   std::string failure;
   double max_tilt = 0.0;
   long long ticks_done = 0;
@@ -346,7 +404,13 @@ int main(int argc, char** argv) {
       failure = std::string("HAL write: ") + hal.lastError();
       break;
     }
+    if (emulator && !emulator->tick()) {
+      hal_failed = true;
+      failure = std::string("simulator: ") + sim_hal.lastError();
+      break;
+    }
     ++ticks_done;
+    if (!stateFinite(state) || !commandFinite(filter->appliedCommand())) non_finite = true;
     if (renderer.isOpen() &&
         renderer.capture(sim_hal.model(), sim_hal.data()) == softwalk::sim::CaptureStatus::Failed) {
       return fail(renderer.lastError(), kExitFailed);
@@ -355,8 +419,8 @@ int main(int argc, char** argv) {
     sim_hal.groundTruth(truth);
     const softwalk::ControllerTelemetry& tel = controller.telemetry();
     if (telemetry_log.isOpen() &&
-        !telemetry_log.record(tel.tick, state.stamp_ns, state, command, applied, tel,
-                              controller.estimate(), truth, tick_us.back())) {
+        !telemetry_log.record(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(),
+                              truth, tick_us.back())) {
       return fail(telemetry_log.lastError(), kExitFailed);
     }
     if (live.running()) {
@@ -375,19 +439,21 @@ int main(int argc, char** argv) {
     }
     const double tilt = tiltDeg(truth.base_pose_world.linear());
     max_tilt = std::max(max_tilt, tilt);
-    if (tilt > scenario.fall.max_tilt_deg || truth.com_pos_world.z() < scenario.fall.min_com_height_m) {
+    if (!fell && (tilt > scenario.fall.max_tilt_deg || truth.com_pos_world.z() < scenario.fall.min_com_height_m)) {
       fell = true;
-      failure = "the robot fell at t = " + std::to_string(1e-9 * static_cast<double>(truth.stamp_ns)) + " s";
-      break;
+      fell_at_s = 1e-9 * static_cast<double>(truth.stamp_ns);
+      failure = "the robot fell at t = " + std::to_string(fell_at_s) + " s";
+      // A fault episode goes on: what matters is the safe state and that nothing breaks.
+      if (!fault) break;
     }
-    if (!opt.quiet && (k + 1) % progress_every == 0) {
+    if (!opt.quiet && !fault && (k + 1) % progress_every == 0) {
       std::fprintf(stderr, "softwalk-sim: %s  t = %6.2f / %.2f s  state %s\n", scenario.name.c_str(),
-                   (k + 1) * dt, scenario.duration_s, softwalk::toString(controller.state()));
+                   (k + 1) * dt, run_s, softwalk::toString(controller.state()));
     }
   }
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   hal.deactivate();
+  if (emulator) emulator->tick();  // the e-stop reaches the servos
   if (live.running()) {
     live.stop();
     if (!opt.quiet || live.dropped() > 0) {
@@ -412,21 +478,18 @@ int main(int argc, char** argv) {
   const softwalk::ControllerTelemetry& tel = controller.telemetry();
   const bool walk_done = !scenario.controller.walk.enabled || tel.walk_finished;
   const bool failsafe = controller.state() == softwalk::ControllerState::Failsafe;
-  if (failure.empty() && failsafe) {
-    failure = std::string("controller failsafe: ") + softwalk::toString(tel.safety_event);
-  }
-  if (failure.empty() && !walk_done && ticks_done == num_ticks) {
-    failure = "the walk did not finish within duration_s";
-  }
+  if (failure.empty() && failsafe) failure = std::string("controller failsafe: ") + softwalk::toString(tel.safety_event);
+  if (failure.empty() && !walk_done && ticks_done == num_ticks) failure = "the walk did not finish within duration_s";
   const bool completed = !fell && !hal_failed && !failsafe && walk_done && ticks_done == num_ticks;
   std::vector<double> sorted = tick_us;
   std::sort(sorted.begin(), sorted.end());
   const double tick_median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
   const double tick_max = sorted.empty() ? 0.0 : sorted.back();
+  const softwalk::hal::SafetyStatus& safety = filter->status();
 
-  softwalk::sim::JsonSummary summary;
   summary.set("scenario", scenario.name);
   summary.set("seed", static_cast<long long>(opt.seed));
+  summary.set("hal", opt.hal);
   summary.set("fell", fell);
   summary.set("completed", completed);
   summary.set("sim_time_s", sim_s);
@@ -439,8 +502,15 @@ int main(int argc, char** argv) {
   summary.set("max_tilt_deg", max_tilt);
   summary.set("zmp_outside_support_s", metrics.zmp_outside_ticks * dt);
   summary.set("stabilizer", scenario.controller.stabilizer_enabled && !opt.open_loop);
-  summary.set("safety_events", static_cast<long long>(filter->status().event_count));
+  summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", softwalk::hal::toString(filter->level()));
+  if (safety.event_count > 0) {
+    summary.set("first_safety_event", softwalk::hal::toString(safety.first_event.kind));
+    summary.set("first_safety_event_t_s", 1e-9 * static_cast<double>(safety.first_event.stamp_ns));
+    summary.set("first_safety_event_joint",
+                safety.first_event.joint >= 0 ? model->jointNames()[static_cast<size_t>(safety.first_event.joint)]
+                                              : std::string());
+  }
   summary.set("terrain", softwalk::toString(scenario.terrain.kind));
   summary.set("soles", softwalk::toString(scenario.soles.kind));
   if (scenario.soles.kind == softwalk::SoleKind::Soft) {
@@ -454,15 +524,197 @@ int main(int argc, char** argv) {
   summary.set("tick_time_median_us", tick_median);
   summary.set("tick_time_max_us", tick_max);
   summary.set("final_state", softwalk::toString(controller.state()));
+  if (can_hal) {
+    // The HAL's counters: what the link and the servos did (PROTOCOL.md s8).
+    std::string buses = "[";
+    for (size_t b = 0; b < can_hal->busCounters().size(); ++b) {
+      const can::BusCounters& c = can_hal->busCounters()[b];
+      softwalk::sim::JsonSummary bus;
+      bus.set("tx_frames", static_cast<long long>(c.tx_frames));
+      bus.set("tx_dropped", static_cast<long long>(c.tx_dropped));
+      bus.set("rx_frames", static_cast<long long>(c.rx_frames));
+      bus.set("rx_unknown", static_cast<long long>(c.rx_unknown));
+      bus.set("error_frames", static_cast<long long>(c.error_frames));
+      bus.set("bus_off_events", static_cast<long long>(c.bus_off_events));
+      bus.set("restarts", static_cast<long long>(c.restarts));
+      buses += (b ? "," : "") + bus.toString();
+    }
+    summary.setJson("can_buses", buses + "]");
+    long long crc = 0, dup = 0, late = 0, stale = 0, bad = 0;
+    for (const can::JointCounters& c : can_hal->jointCounters()) {
+      crc += c.bad_crc;
+      dup += c.duplicates;
+      late += c.late;
+      stale += c.stale_events;
+      bad += c.bad_length + c.bad_id + c.bad_field;
+    }
+    summary.setObject("can_joint_totals", {{"bad_crc", static_cast<double>(crc)},
+                                           {"duplicates", static_cast<double>(dup)},
+                                           {"late", static_cast<double>(late)},
+                                           {"stale_events", static_cast<double>(stale)},
+                                           {"malformed", static_cast<double>(bad)}});
+  }
+  if (fault) {
+    // The verdict of a fault episode: detected (the expected event, after the injection),
+    // reported, and ended in the documented safe state, without a non-finite value.
+    const auto& inj = emulator->injected().front();
+    const double at_s = 1e-9 * static_cast<double>(inj.start_ns);
+    long long expected_count = 0;
+    for (size_t k = 0; k < softwalk::hal::kNumSafetyEventKinds; ++k)
+      if (fault->expect_event == softwalk::hal::toString(static_cast<softwalk::hal::SafetyEventKind>(k)))
+        expected_count = safety.event_counts[k];
+    const bool detected = inj.started && safety.event_count > 0 && safety.first_event.stamp_ns >= inj.start_ns &&
+                          (fault->expect_event.empty() || expected_count > 0);
+    const bool state_ok = fault->expect_safe_state.empty() ||
+                          fault->expect_safe_state == softwalk::hal::toString(filter->level());
+    ok = detected && state_ok && !non_finite && !hal_failed;
+    summary.set("fault_kind", fault->kind);
+    summary.set("fault_target", fault->kind == "bus_off" ? fault->bus : fault->joint);
+    if (!fault->direction.empty() && fault->kind != "stuck" && fault->kind != "servo_fault" && fault->kind != "bus_off")
+      summary.set("fault_direction", fault->direction);
+    summary.set("fault_injected", inj.started);
+    summary.set("fault_injected_t_s", at_s);
+    summary.set("fault_frames_affected", static_cast<long long>(inj.frames_affected));
+    summary.set("detected", detected);
+    if (detected) {
+      summary.set("detection_latency_s", 1e-9 * static_cast<double>(safety.first_event.stamp_ns - inj.start_ns));
+    }
+    summary.set("expected_event", fault->expect_event);
+    summary.set("expected_event_count", expected_count);
+    summary.set("expected_safe_state", fault->expect_safe_state);
+    summary.set("non_finite", non_finite);
+    if (fell) summary.set("fell_t_s", fell_at_s);
+    summary.set("passed", ok);
+  } else {
+    ok = completed;
+  }
   if (!failure.empty()) summary.set("failure", failure);
+  if (!opt.quiet) {
+    if (fault) {
+      std::fprintf(stderr, "softwalk-sim: fault %s on %s at %.2f s: %s, first event %s, safe state %s -> %s\n",
+                   fault->kind.c_str(), fault->kind == "bus_off" ? fault->bus.c_str() : fault->joint.c_str(),
+                   fault->at_s, ok ? "detected" : "NOT as documented",
+                   safety.event_count ? softwalk::hal::toString(safety.first_event.kind) : "none", softwalk::hal::toString(filter->level()),
+                   ok ? "passed" : "FAILED");
+    } else {
+      std::fprintf(stderr, "softwalk-sim: %s %s: %.2f s simulated in %.2f s (%.1fx real time)%s%s\n",
+                   scenario.name.c_str(), completed ? "completed" : "FAILED", sim_s, wall_s,
+                   wall_s > 0 ? sim_s / wall_s : 0.0, failure.empty() ? "" : ": ", failure.c_str());
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  CLI::App app{
+      "softwalk-sim: run a scenario with the softwalk controller in the loop (MuJoCo, lockstep).\n"
+      "Exit codes: 0 completed (fault campaign: every fault as documented), 1 failed (fell, HAL\n"
+      "error, a fault not detected or not ending in its safe state), 2 usage or configuration error."};
+  app.add_option("--scenario", opt.scenario, "Scenario YAML (config/scenarios/*.yaml)")
+      ->capture_default_str();
+  app.add_option("--seed", opt.seed, "Seed for everything random in the scenario")
+      ->capture_default_str();
+  app.add_option("--summary", opt.summary, "Write the run summary as JSON to FILE ('-' for stdout)");
+  app.add_flag("--open-loop", opt.open_loop,
+               "Stabilizer off: WPG references straight to the whole-body kinematics (the "
+               "paper's baseline)");
+  app.add_option("--log", opt.log,
+                 "Write the telemetry of every tick as an LCM event log to FILE (simulated time "
+                 "stamps; the same scenario and seed give the same file)");
+  app.add_flag("--log-timing", opt.log_timing,
+               "Also put the wall-clock tick durations in the log (then it is not reproducible)");
+  app.add_option("--lcm-url", opt.lcm_url,
+                 "Publish the telemetry live on this LCM URL while the simulation runs, e.g. "
+                 "'udpm://239.255.76.67:7667?ttl=0' (watch it with tools/lcm-spy)");
+  app.add_option("--render", opt.render_dir,
+                 "Write offscreen-rendered PNG frames of the run and walk.gif to DIR (a camera "
+                 "following the robot; the simulation is the same with or without it)");
+  app.add_option("--render-fps", opt.render_fps, "Frames per second of simulated time for --render")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 200.0));
+  app.add_flag("--quiet,-q", opt.quiet, "No progress output");
+  app.add_option("--hal", opt.hal,
+                 "How the controller reaches the simulated robot: mujoco (the simulator's HAL "
+                 "directly), can (the SocketCAN HAL over socketpairs to emulated servos, "
+                 "hal/can/PROTOCOL.md), lcm (the LCM HAL to the simulator as its bridge)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"mujoco", "can", "lcm"}));
+  app.add_option("--fault", opt.fault,
+                 "With a scenario listing can.faults: run only the episode of fault N (0-based); "
+                 "default: every fault, one episode each")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+
+  softwalk::Scenario scenario;
+  try {
+    scenario = softwalk::loadScenario(opt.scenario);
+  } catch (const softwalk::ConfigError& e) {
+    return fail(e.what(), kExitUsage);
+  }
+  const std::vector<softwalk::CanFaultConfig>& faults = scenario.can.faults;
+  if (!faults.empty() && opt.hal != "can")
+    return fail(opt.scenario + ": can.faults are injected by the CAN servo emulator: run with --hal can", kExitUsage);
+  if (opt.fault >= 0 && opt.fault >= static_cast<int>(faults.size()))
+    return fail("--fault " + std::to_string(opt.fault) + ": the scenario lists " + std::to_string(faults.size()) +
+                    " faults",
+                kExitUsage);
+  for (const softwalk::CanFaultConfig& f : faults) {
+    bool known = f.expect_event.empty();
+    for (size_t k = 0; k < softwalk::hal::kNumSafetyEventKinds; ++k)
+      known |= f.expect_event == softwalk::hal::toString(static_cast<softwalk::hal::SafetyEventKind>(k));
+    if (!known) return fail(opt.scenario + ": can.faults: expect_event \"" + f.expect_event +
+                                "\" is not a safety event kind (docs/safety.md)", kExitUsage);
+  }
+  const bool campaign = !faults.empty() && opt.fault < 0;
+  if (campaign && (!opt.log.empty() || !opt.render_dir.empty() || !opt.lcm_url.empty()))
+    return fail("--log, --render and --lcm-url record one run: with can.faults pick the episode with --fault N",
+                kExitUsage);
+
+  softwalk::sim::JsonSummary summary;
+  bool ok = false;
+  if (faults.empty() || !campaign) {
+    const softwalk::CanFaultConfig* fault = faults.empty() ? nullptr : &faults[static_cast<size_t>(opt.fault)];
+    const int code = runEpisode(scenario, opt, fault, summary, ok);
+    if (code >= 0) return code;
+  } else {
+    // One episode per fault: the same walk, that fault alone.
+    std::string episodes = "[";
+    int passed = 0;
+    for (size_t k = 0; k < faults.size(); ++k) {
+      softwalk::sim::JsonSummary ep;
+      bool ep_ok = false;
+      const int code = runEpisode(scenario, opt, &faults[k], ep, ep_ok);
+      if (code >= 0) return code;
+      passed += ep_ok ? 1 : 0;
+      episodes += (k ? "," : "") + ep.toString();
+      if (!opt.quiet)
+        std::fprintf(stderr, "softwalk-sim: %s: fault %zu / %zu done\n", scenario.name.c_str(), k + 1, faults.size());
+    }
+    ok = passed == static_cast<int>(faults.size());
+    summary.set("scenario", scenario.name);
+    summary.set("seed", static_cast<long long>(opt.seed));
+    summary.set("hal", opt.hal);
+    summary.set("faults", static_cast<long long>(faults.size()));
+    summary.set("faults_passed", static_cast<long long>(passed));
+    summary.set("completed", ok);
+    summary.setJson("episodes", episodes + "]");
+    if (!opt.quiet)
+      std::fprintf(stderr, "softwalk-sim: %s: %d of %zu faults detected and ended in their safe state\n",
+                   scenario.name.c_str(), passed, faults.size());
+  }
   if (!opt.summary.empty()) {
     std::string error;
     if (!summary.write(opt.summary, error)) return fail(error, kExitFailed);
   }
-  if (!opt.quiet) {
-    std::fprintf(stderr, "softwalk-sim: %s %s: %.2f s simulated in %.2f s (%.1fx real time)%s%s\n",
-                 scenario.name.c_str(), completed ? "completed" : "FAILED", sim_s, wall_s,
-                 wall_s > 0 ? sim_s / wall_s : 0.0, failure.empty() ? "" : ": ", failure.c_str());
-  }
-  return completed ? kExitCompleted : kExitFailed;
+  return ok ? kExitCompleted : kExitFailed;
 }

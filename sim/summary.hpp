@@ -19,6 +19,9 @@ class JsonSummary {
   /// A nested object of numbers, e.g. "sole_model": {"vertical_N_per_m": 3.1e5, ...}.
   void setObject(const std::string& key, const std::vector<std::pair<std::string, double>>& fields);
 
+  /// A nested JSON value written as is (e.g. a list of other summaries' toString()).
+  void setJson(const std::string& key, const std::string& json) { setRaw(key, json); }
+
   std::string toString() const;
   /// Writes to `path` ("-" for stdout). Returns false with `error` set on failure.
   bool write(const std::string& path, std::string& error) const;

@@ -89,6 +89,41 @@ struct SensorNoiseConfig {
   double imu_accel_std_mps2 = 0.0;
 };
 
+/// One fault the CAN servo emulator injects (softwalk-sim --hal can).
+struct CanFaultConfig {
+  /// drop | duplicate | delay | corrupt_crc (link, one joint's frames), stuck |
+  /// servo_fault (a servo), bus_off (a bus).
+  std::string kind;
+  std::string direction = "feedback";  ///< link faults: command | feedback | both
+  std::string joint;                   ///< link and servo faults: URDF joint name
+  std::string bus;                     ///< bus_off: bus name of the bus map
+  double at_s = 0.0;                   ///< physics time it starts [s]
+  double duration_s = 0.0;             ///< link faults and bus_off; 0: until the end
+  int delay_ticks = 2;                 ///< delay: ticks each frame is held back
+  std::string servo_fault = "over_temperature";  ///< key "fault": over_temperature |
+                                                 ///< driver | encoder | supply_voltage
+  /// What must follow (checked by the harness): the safety event kind and the final
+  /// safe state (docs/safety.md lists the documented pairs).
+  std::string expect_event;
+  std::string expect_safe_state;
+};
+
+/// Random link faults of the CAN emulator, per frame, seeded by --seed (all zero: off).
+struct CanLinkNoiseConfig {
+  double drop_probability = 0.0;
+  double corrupt_probability = 0.0;
+};
+
+/// The simulated CAN buses (softwalk-sim --hal can).
+struct CanSimConfig {
+  std::string bus_map_path;  ///< resolved; default: can_bus.yaml beside the robot YAML
+  CanLinkNoiseConfig noise;
+  /// Scheduled faults. With faults, softwalk-sim runs one episode per fault (the same
+  /// walk, that fault alone), each until the fault's at_s + episode_after_s.
+  std::vector<CanFaultConfig> faults;
+  double episode_after_s = 1.5;
+};
+
 /// A simulation scenario: robot, world, task, duration (config/scenarios/*.yaml).
 struct Scenario {
   std::string name;
@@ -102,6 +137,7 @@ struct Scenario {
   FallDetectionConfig fall;
   SoleMaterialConfig soles;
   SensorNoiseConfig sensor_noise;
+  CanSimConfig can;
   /// Everything the controller is built with (gains, walk plan, safety); the timing and
   /// the sole model above are copied into it by loadScenario().
   ControllerConfig controller;

@@ -171,6 +171,47 @@ Scenario loadScenario(const std::string& path) {
   n.imu_accel_std_mps2 = noise.getDouble("imu_accel_std_mps2", 0.0, 0.0, 10.0);
   noise.finish();
 
+  auto can = root.optionalChild("can");
+  {
+    const std::string default_map = config::resolvePath(config::directoryOf(robot_path), "can_bus.yaml");
+    const std::string map = can.getString("bus_map", "");
+    s.can.bus_map_path = map.empty() ? default_map : config::resolvePath(config::directoryOf(path), map);
+    if (!map.empty() && !config::fileExists(s.can.bus_map_path))
+      can.fail("bus_map", "an existing bus map YAML (relative to the scenario file)", "\"" + map + "\"");
+    auto link = can.optionalChild("noise");
+    s.can.noise.drop_probability = link.getDouble("drop_probability", 0.0, 0.0, 1.0);
+    s.can.noise.corrupt_probability = link.getDouble("corrupt_probability", 0.0, 0.0, 1.0);
+    link.finish();
+    s.can.episode_after_s = can.getDouble("episode_after_s", 1.5, 0.1, 60.0);
+    if (can.has("faults")) {
+      for (auto& f : can.getMappingList("faults")) {
+        CanFaultConfig c;
+        c.kind = f.getChoice("kind", {"drop", "duplicate", "delay", "corrupt_crc", "stuck", "servo_fault",
+                                      "bus_off"}, "");
+        const bool link_fault = c.kind == "drop" || c.kind == "duplicate" || c.kind == "delay" ||
+                                c.kind == "corrupt_crc";
+        if (link_fault) c.direction = f.getChoice("direction", {"command", "feedback", "both"}, "feedback");
+        if (c.kind == "bus_off") {
+          c.bus = f.getString("bus");
+        } else {
+          c.joint = f.getString("joint");
+        }
+        c.at_s = f.getDouble("at_s", 0.0, 3600.0);
+        if (link_fault || c.kind == "bus_off") c.duration_s = f.getDouble("duration_s", 0.0, 0.0, 3600.0);
+        if (c.kind == "delay") c.delay_ticks = f.getInt("delay_ticks", 2, 1, 100);
+        if (c.kind == "servo_fault")
+          c.servo_fault = f.getChoice("fault", {"over_temperature", "driver", "encoder", "supply_voltage"},
+                                      "over_temperature");
+        c.expect_event = f.getString("expect_event", "");
+        c.expect_safe_state = f.getChoice("expect_safe_state",
+                                          {"", "normal", "damped_hold", "zero_torque_damping", "servo_off"}, "");
+        f.finish();
+        s.can.faults.push_back(c);
+      }
+    }
+    can.finish();
+  }
+
   ControllerConfig& cc = s.controller;
   cc.control_period_s = s.timing.control_period_s;
 

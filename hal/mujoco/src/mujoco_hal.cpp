@@ -338,7 +338,6 @@ HalStatus MujocoHal::configure() {
   physics_steps_ = 0;
   failed_ = false;
   bad_qacc_count_ = 0;
-  applied_mode_ = ServoMode::Off;
   setServoGains(ServoMode::Off);
   lifecycle_ = LifecycleState::Inactive;
   Eigen::VectorXd q(static_cast<Eigen::Index>(desc_.joint_names.size()));
@@ -419,22 +418,25 @@ HalStatus MujocoHal::setInitialStateOnGround(const Eigen::Isometry3d& base_pose_
 }
 
 void MujocoHal::setServoGains(ServoMode mode) {
-  for (size_t a = 0; a < servos_.size(); ++a) {
-    const Servo& s = servos_[a];
-    double kp = 0.0;
-    double kd = 0.0;
-    switch (mode) {
-      case ServoMode::Position: kp = s.kp; kd = s.kd; break;
-      case ServoMode::DampedHold: kp = s.kp * options_.damped_hold_kp_fraction; kd = s.kd; break;
-      case ServoMode::ZeroTorqueDamping: kd = s.kd; break;
-      case ServoMode::Off: break;
-    }
-    // tau = gain * ctrl + bias0 + bias1 * q + bias2 * qd (MuJoCo fixed gain, affine bias).
-    model_->actuator_gainprm[a * mjNGAIN] = kp;
-    model_->actuator_biasprm[a * mjNBIAS + 0] = 0.0;
-    model_->actuator_biasprm[a * mjNBIAS + 1] = -kp;
-    model_->actuator_biasprm[a * mjNBIAS + 2] = -kd;
+  for (size_t a = 0; a < servos_.size(); ++a) setServoGain(a, mode);
+}
+
+void MujocoHal::setServoGain(size_t a, ServoMode mode) {
+  Servo& s = servos_[a];
+  double kp = 0.0;
+  double kd = 0.0;
+  switch (mode) {
+    case ServoMode::Position: kp = s.kp; kd = s.kd; break;
+    case ServoMode::DampedHold: kp = s.kp * options_.damped_hold_kp_fraction; kd = s.kd; break;
+    case ServoMode::ZeroTorqueDamping: kd = s.kd; break;
+    case ServoMode::Off: break;
   }
+  // tau = gain * ctrl + bias0 + bias1 * q + bias2 * qd (MuJoCo fixed gain, affine bias).
+  model_->actuator_gainprm[a * mjNGAIN] = kp;
+  model_->actuator_biasprm[a * mjNBIAS + 0] = 0.0;
+  model_->actuator_biasprm[a * mjNBIAS + 1] = -kp;
+  model_->actuator_biasprm[a * mjNBIAS + 2] = -kd;
+  s.mode = mode;
 }
 
 HalStatus MujocoHal::activate() {
@@ -444,8 +446,7 @@ HalStatus MujocoHal::activate() {
     servos_[a].target = data_->qpos[servos_[a].qpos_adr];
     data_->ctrl[a] = servos_[a].target;
   }
-  applied_mode_ = ServoMode::Position;
-  setServoGains(applied_mode_);
+  setServoGains(ServoMode::Position);
   lifecycle_ = LifecycleState::Active;
   return HalStatus::Ok;
 }
@@ -453,11 +454,11 @@ HalStatus MujocoHal::activate() {
 HalStatus MujocoHal::deactivate() {
   if (lifecycle_ != LifecycleState::Active) return fail("deactivate: not active");
   // Safe state: damped hold of the last targets.
-  if (applied_mode_ == ServoMode::ZeroTorqueDamping || applied_mode_ == ServoMode::Off)
-    for (Servo& s : servos_) s.target = data_->qpos[s.qpos_adr];
+  for (Servo& s : servos_)
+    if (s.mode == ServoMode::ZeroTorqueDamping || s.mode == ServoMode::Off)
+      s.target = data_->qpos[s.qpos_adr];
   for (size_t a = 0; a < servos_.size(); ++a) data_->ctrl[a] = servos_[a].target;
-  applied_mode_ = ServoMode::DampedHold;
-  setServoGains(applied_mode_);
+  setServoGains(ServoMode::DampedHold);
   lifecycle_ = LifecycleState::Inactive;
   return HalStatus::Ok;
 }
@@ -530,6 +531,17 @@ HalStatus MujocoHal::read(RobotState& state) {
 }
 
 HalStatus MujocoHal::write(const JointCommand& desired, JointCommand& applied) {
+  return writeModes(desired, nullptr, applied);
+}
+
+HalStatus MujocoHal::writePerJointModes(const JointCommand& desired, const ServoMode* joint_modes,
+                                        JointCommand& applied) {
+  if (joint_modes == nullptr) return fail("writePerJointModes: no modes");
+  return writeModes(desired, joint_modes, applied);
+}
+
+HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* joint_modes,
+                                JointCommand& applied) {
   if (lifecycle_ != LifecycleState::Active) return fail("write: not active");
   if (failed_) return HalStatus::Error;
   const auto n = static_cast<Eigen::Index>(desc_.joint_names.size());
@@ -541,20 +553,25 @@ HalStatus MujocoHal::write(const JointCommand& desired, JointCommand& applied) {
       !desired.torque_ff.allFinite())
     return fail("write: non-finite value in the command; command not applied");
 
-  const ServoMode mode = desired.mode;
-  if (mode != applied_mode_) {
-    // The position to hold in DampedHold: the last target, or where the joint is when it
-    // was not under position control.
-    if (mode == ServoMode::DampedHold &&
-        (applied_mode_ == ServoMode::ZeroTorqueDamping || applied_mode_ == ServoMode::Off))
-      for (Servo& s : servos_) s.target = data_->qpos[s.qpos_adr];
-    setServoGains(mode);
-    applied_mode_ = mode;
-  }
+  const auto known = [](ServoMode m) {
+    return static_cast<uint8_t>(m) <= static_cast<uint8_t>(ServoMode::Off);
+  };
+  bool modes_known = known(desired.mode);
+  for (Eigen::Index i = 0; joint_modes != nullptr && i < n; ++i) modes_known &= known(joint_modes[i]);
+  if (!modes_known) return fail("write: unknown servo mode; command not applied");
 
   for (size_t a = 0; a < servos_.size(); ++a) {
     Servo& s = servos_[a];
     const int i = s.controlled_index;
+    const ServoMode mode = joint_modes != nullptr && i >= 0 ? joint_modes[i] : desired.mode;
+    if (mode != s.mode) {
+      // The position to hold in DampedHold: the last target, or where the joint is when
+      // it was not under position control.
+      if (mode == ServoMode::DampedHold &&
+          (s.mode == ServoMode::ZeroTorqueDamping || s.mode == ServoMode::Off))
+        s.target = data_->qpos[s.qpos_adr];
+      setServoGain(a, mode);
+    }
     double p = s.target;
     double v = 0.0;
     double t = 0.0;
@@ -586,7 +603,7 @@ HalStatus MujocoHal::write(const JointCommand& desired, JointCommand& applied) {
       applied.torque_ff[i] = t;
     }
   }
-  applied.mode = mode;
+  applied.mode = desired.mode;
   applied.stamp_ns = clock_.nowNs();
 
   SinkScope scope(messages_);

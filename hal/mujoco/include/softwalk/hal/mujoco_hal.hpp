@@ -131,6 +131,11 @@ class MujocoHal final : public RobotHal {
   /// WorldModel::sole_thickness_m below the sole frame) meets that point.
   HalStatus setInitialStateOnGround(const Eigen::Isometry3d& base_pose_world,
                                     const Eigen::VectorXd& q);
+  /// write() with one servo mode per commanded joint (controller order) instead of
+  /// desired.mode, which the joints the controller does not command follow. For a servo
+  /// emulator whose servos change state one by one (a watchdog timeout, a servo fault).
+  HalStatus writePerJointModes(const JointCommand& desired, const ServoMode* joint_modes,
+                               JointCommand& applied);
   /// Fills `out` from the current simulation state (no allocation).
   void groundTruth(SimGroundTruth& out) const;
 
@@ -178,10 +183,14 @@ class MujocoHal final : public RobotHal {
     double velocity = 0.0;  ///< <= 0: unlimited
     double initial_position = 0.0;
     double target = 0.0;  ///< last position target
+    ServoMode mode = ServoMode::Off;  ///< the gains in the model now
   };
 
   HalStatus fail(const char* what);
   void setServoGains(ServoMode mode);
+  void setServoGain(size_t actuator, ServoMode mode);
+  HalStatus writeModes(const JointCommand& desired, const ServoMode* joint_modes,
+                       JointCommand& applied);
   void forwardAfterStateChange();
   void releaseModel();
 
@@ -233,7 +242,6 @@ class MujocoHal final : public RobotHal {
   std::vector<Eigen::Vector3d> ft_force_bias_;   ///< per HalDescription F/T sensor
   std::vector<Eigen::Vector3d> ft_torque_bias_;
   Eigen::Vector3d gyro_bias_ = Eigen::Vector3d::Zero();
-  ServoMode applied_mode_ = ServoMode::Off;
   int bad_qacc_count_ = 0;
 };
 
