@@ -341,7 +341,10 @@ bool ServoEmulator::tick() {
   sync_seen_ = false;
   const int64_t before = steps_;
   service();
-  if (steps_ == before && !failed_) step();  // no SYNC: the servos' own 5 ms timer
+  if (steps_ == before && !failed_) {
+    ++sync_tick_;  // no SYNC: the servos' own 5 ms timer, which keeps the slow-frame stagger
+    step();
+  }
   return !failed_;
 }
 

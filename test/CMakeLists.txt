@@ -16,7 +16,7 @@ if(SOFTWALK_SIM_TESTS)
   add_executable(softwalk_sim_tests ${SOFTWALK_SIM_TESTS})
   target_link_libraries(softwalk_sim_tests PRIVATE softwalk_core softwalk_config
     mujoco::mujoco GTest::gtest_main softwalk_warnings)
-  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render)
+  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render softwalk_can_emulator)
     if(TARGET ${lib})
       target_link_libraries(softwalk_sim_tests PRIVATE ${lib})
     endif()
@@ -33,17 +33,22 @@ if(SOFTWALK_ALLOC_TESTS)
   add_executable(softwalk_alloc_tests ${SOFTWALK_ALLOC_TESTS})
   target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_core softwalk_config
     softwalk_hal_mujoco softwalk_sim softwalk_telemetry GTest::gtest_main softwalk_warnings)
+  if(TARGET softwalk_hal_lcm)
+    target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_hal_lcm)
+  endif()
+  target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_can_emulator)
   target_compile_definitions(softwalk_alloc_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
 endif()
 
 # Servo protocol codec: golden bytes of every worked example in hal/can/PROTOCOL.md, round
-# trips, saturation, non-finite inputs, CRC and counter checks, the HRP-4 bus budget.
+# trips, saturation, non-finite inputs, CRC and counter checks, the HRP-4 bus budget; the
+# SocketCAN HAL over socketpairs against scripted servos (host rules, lifecycle).
 file(GLOB SOFTWALK_CAN_TESTS CONFIGURE_DEPENDS can/*.cpp)
 if(SOFTWALK_CAN_TESTS)
   add_executable(softwalk_can_tests ${SOFTWALK_CAN_TESTS})
-  target_link_libraries(softwalk_can_tests PRIVATE softwalk_can_protocol yaml-cpp
+  target_link_libraries(softwalk_can_tests PRIVATE softwalk_can_protocol softwalk_hal_can yaml-cpp
     GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_can_tests PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_can_tests DISCOVERY_TIMEOUT 60)
@@ -89,3 +94,46 @@ endif()
 add_test(NAME install.consumer COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_consumer.sh
   ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND})
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
+
+# softwalk-robot (tools/robot): the pacer and the real-time helpers (gtest), and the
+# runner's command line, signal stop and real-time permission errors (shell).
+if(TARGET softwalk-robot)
+  add_executable(softwalk_robot_tests robot/pacer_test.cpp robot/realtime_test.cpp)
+  target_link_libraries(softwalk_robot_tests PRIVATE softwalk_robot_rt GTest::gtest_main softwalk_warnings)
+  gtest_discover_tests(softwalk_robot_tests DISCOVERY_TIMEOUT 60)
+  add_test(NAME robot.usage_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/usage_errors.sh
+    $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
+  foreach(sig INT TERM)
+    add_test(NAME robot.stop_on_SIG${sig} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/signal_stop.sh
+      $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR} ${sig})
+  endforeach()
+  add_test(NAME robot.realtime_required COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/realtime_required.sh
+    $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
+  set_tests_properties(robot.stop_on_SIGINT robot.stop_on_SIGTERM robot.realtime_required PROPERTIES
+    TIMEOUT 180)
+endif()
+
+# LCM HAL and its bridge (hal/lcm): over memq in one process around a fake backend and
+# around the MuJoCo HAL (HRP-4 standing); two processes over tcpq inside a network
+# namespace (two_process_tcpq.sh: exits 77, a skip, where unshare -n is not permitted).
+if(TARGET softwalk_hal_lcm)
+  set(SOFTWALK_LCM_TEST_SOURCES lcm/lcm_hal_test.cpp lcm/lcm_malformed_test.cpp)
+  if(TARGET softwalk_hal_mujoco)
+    list(APPEND SOFTWALK_LCM_TEST_SOURCES lcm/lcm_mujoco_test.cpp)
+  endif()
+  add_executable(softwalk_lcm_tests ${SOFTWALK_LCM_TEST_SOURCES})
+  target_link_libraries(softwalk_lcm_tests PRIVATE softwalk_hal_lcm GTest::gtest_main softwalk_warnings)
+  if(TARGET softwalk_hal_mujoco)
+    target_link_libraries(softwalk_lcm_tests PRIVATE softwalk_hal_mujoco softwalk_core softwalk_config)
+  endif()
+  target_compile_definitions(softwalk_lcm_tests PRIVATE
+    SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+  gtest_discover_tests(softwalk_lcm_tests DISCOVERY_TIMEOUT 60)
+
+  add_executable(softwalk_lcm_two_process lcm/two_process_main.cpp alloc/alloc_counter.cpp)
+  target_link_libraries(softwalk_lcm_two_process PRIVATE softwalk_hal_lcm softwalk_warnings)
+  add_dependencies(softwalk_lcm_tests softwalk_lcm_two_process)  # one target builds both
+  add_test(NAME lcm.two_process_tcpq
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm/two_process_tcpq.sh $<TARGET_FILE:softwalk_lcm_two_process>)
+  set_tests_properties(lcm.two_process_tcpq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

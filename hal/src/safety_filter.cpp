@@ -410,7 +410,12 @@ void SafetyFilter::checkState(const RobotState& state) {
       joint_stale_ticks_[k] = refreshed ? 0 : joint_stale_ticks_[k] + 1;
       joint_stamp_last_[k] = std::max(joint_stamp_last_[k], state.joint_stamp_ns[i]);
     }
-    if (joint_invalid_ticks_[k] >= c.servo_fault_ticks)
+    // Invalid for long with no better explanation: the servo is presumed dead. When the
+    // backend says its link is at fault (link errors, bus-off), the servo is not, and
+    // powering it off would only drop the robot.
+    const bool link_explains = state.joint_status[k] == JointStatus::LinkErrors ||
+                               state.joint_status[k] == JointStatus::BusOff;
+    if (joint_invalid_ticks_[k] >= c.servo_fault_ticks && !link_explains)
       raise(SafetyEventKind::ServoFault, SafeLevel::ServoOff, i, joint_invalid_ticks_[k],
             c.servo_fault_ticks);
     if (joint_stale_ticks_[k] >= c.joint_stale_ticks)
