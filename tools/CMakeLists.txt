@@ -14,3 +14,4 @@ if(TARGET softwalk_telemetry)
   endforeach()
 endif()
 
+add_subdirectory(robot)

@@ -150,7 +150,7 @@ bool CanHal::openBuses() {
   for (size_t b = 0; b < map.buses.size(); ++b) {
     std::string why;
     if (!links_[b].openSocketCan(map.buses[b].interface, why)) {
-      error_.set("configure: bus %.16s: %.120s", map.buses[b].name.c_str(), why.c_str());
+      error_.set("%.16s: %.140s", map.buses[b].interface.c_str(), why.c_str());
       return false;
     }
   }

@@ -62,12 +62,12 @@ bool FrameLink::openSocketCan(const std::string& interface, std::string& error) 
   const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
   if (fd < 0) {
     const int e = errno;
-    error = interface + ": cannot open a SocketCAN socket (socket(PF_CAN, SOCK_RAW, CAN_RAW): " +
-            errnoText(e) + ")";
+    // The essence first: the HAL's error text is bounded.
     if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT)
-      error += "; this kernel has no SocketCAN: load the can and can_raw modules "
-               "(modprobe can_raw); without CAN hardware, use the LCM HAL or the emulated "
-               "bus of softwalk-sim --hal can";
+      error = "this kernel has no SocketCAN (socket(PF_CAN): " + errnoText(e) +
+              "); modprobe can_raw, or use the LCM HAL";
+    else
+      error = "cannot open a SocketCAN socket (socket(PF_CAN, SOCK_RAW, CAN_RAW): " + errnoText(e) + ")";
     return false;
   }
   ifreq ifr{};
@@ -75,8 +75,7 @@ bool FrameLink::openSocketCan(const std::string& interface, std::string& error) 
   if (::ioctl(fd, SIOCGIFINDEX, &ifr) < 0) {
     const int e = errno;
     ::close(fd);
-    error = interface + ": no such CAN interface (" + errnoText(e) +
-            "); bring it up with: ip link set " + interface +
+    error = "no such CAN interface (" + errnoText(e) + "); set it up: ip link set " + interface +
             " type can bitrate 1000000 restart-ms 100 && ip link set " + interface + " up";
     return false;
   }

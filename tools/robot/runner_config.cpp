@@ -1,0 +1,53 @@
+#include "runner_config.hpp"
+
+#include <sched.h>
+
+namespace softwalk::robot {
+
+const char* toString(HalKind kind) {
+  switch (kind) {
+    case HalKind::Mujoco: return "mujoco";
+    case HalKind::Lcm: return "lcm";
+    case HalKind::Can: return "can";
+  }
+  return "unknown";
+}
+
+RunnerConfig loadRunnerConfig(const std::string& path) {
+  auto root = config::YamlReader::loadFile(path);
+  RunnerConfig c;
+  c.path = path;
+
+  // Robot, controller, walk plan and control period come from a scenario, so that the
+  // runner drives exactly what softwalk-sim validated.
+  const std::string scenario = root.getString("scenario");
+  const std::string scenario_path = config::resolvePath(config::directoryOf(path), scenario);
+  if (!config::fileExists(scenario_path)) {
+    root.fail("scenario", "an existing scenario YAML (relative to the runner config)",
+              "\"" + scenario + "\" (" + scenario_path + " does not exist)");
+  }
+  c.scenario = loadScenario(scenario_path);
+
+  auto hal = root.child("hal");
+  if (!hal.has("kind")) hal.getString("kind");  // throws: missing required key
+  const std::string kind = hal.getChoice("kind", {"mujoco", "lcm", "can"}, "");
+  c.hal.kind = kind == "lcm" ? HalKind::Lcm : kind == "can" ? HalKind::Can : HalKind::Mujoco;
+  c.hal.options = hal;  // the backend reads the rest and calls finish()
+
+  auto rt = root.optionalChild("realtime");
+  c.realtime.lock_memory = rt.getBool("lock_memory", false);
+  c.realtime.fifo_priority = rt.getInt("fifo_priority", 0, 0, 99);
+  c.realtime.cpu = rt.getInt("cpu", -1, -1, CPU_SETSIZE - 1);
+  c.realtime.required = rt.getBool("required", false);
+  rt.finish();
+
+  c.duration_s = root.getDouble("duration_s", 0.0, 0.0, 86400.0);
+  auto stop = root.optionalChild("stop");
+  c.hold_ticks = stop.getInt("hold_ticks", 200, 1, 100000);
+  stop.finish();
+  c.progress_period_s = root.getDouble("progress_period_s", 5.0, 0.0, 3600.0);
+  root.finish();
+  return c;
+}
+
+}  // namespace softwalk::robot

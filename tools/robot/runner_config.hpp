@@ -1,0 +1,49 @@
+// The robot runner's configuration file (config/runner/README.md documents every key).
+//
+// Read once at start with the scenario loader's validating YAML reader: a missing file,
+// malformed YAML, an unknown key, a wrong type or an out-of-range value throws a
+// softwalk::ConfigError whose message is one line, "<file>:<line>: <key>: expected ...".
+#pragma once
+
+#include "softwalk/config.hpp"
+#include "yaml_reader.hpp"
+
+#include <string>
+
+namespace softwalk::robot {
+
+/// Which backend the runner drives. The names are the config's `hal.kind` values.
+enum class HalKind { Mujoco, Lcm, Can };
+const char* toString(HalKind kind);
+
+/// The `hal:` mapping. `kind` is read by the runner config; every other key belongs to the
+/// backend, which reads it from `options` in makeHal() (hal_factory.hpp) and rejects the
+/// keys it does not know, with the file and line.
+struct HalConfig {
+  HalKind kind = HalKind::Mujoco;
+  config::YamlReader options{YAML::Node(YAML::NodeType::Map), "", "hal"};  ///< `kind` consumed
+};
+
+/// The `realtime:` mapping. Each step is off at its neutral value.
+struct RealtimeConfig {
+  bool lock_memory = false;  ///< mlockall + stack prefault
+  int fifo_priority = 0;     ///< SCHED_FIFO priority, 0: leave the scheduler alone
+  int cpu = -1;              ///< pin to this CPU, -1: leave the affinity alone
+  /// true: a failed step stops the runner (exit 2, its message); false: a warning.
+  bool required = false;
+};
+
+struct RunnerConfig {
+  std::string path;           ///< the file it was loaded from
+  Scenario scenario;          ///< robot, controller, walk and timing (scenario: key)
+  HalConfig hal;
+  RealtimeConfig realtime;
+  double duration_s = 0.0;    ///< 0: until SIGINT or SIGTERM
+  int hold_ticks = 200;       ///< ticks of commanded safe state after a stop, before deactivate
+  double progress_period_s = 5.0;  ///< a progress line on stderr this often, 0: none
+};
+
+/// Throws ConfigError.
+RunnerConfig loadRunnerConfig(const std::string& path);
+
+}  // namespace softwalk::robot
