@@ -51,6 +51,12 @@ for sc in scenarios:
         rows.append((sc, "closed loop" if mode == "closed" else "open loop (--open-loop)",
                      f"{done}/{len(data)}", med("com_error_rms_m"), med("max_tilt_deg"),
                      med("zmp_error_rms_m"), statistics.median(d["steps_completed"] for d in data)))
+# The hand-written sections after the table (analysis, the CAN HAL run) are kept.
+kept = ""
+if os.path.exists(out):
+    old = open(out).read()
+    if "\n## " in old:
+        kept = old[old.index("\n## "):]
 with open(out, "w") as f:
     f.write("# Results: the paper's experiment in simulation\n\n")
     f.write(f"Made by `tools/results_table.sh` ({seeds} seeds each, {datetime.date.today()}). "
@@ -62,5 +68,6 @@ with open(out, "w") as f:
     f.write("|---|---|---|---|---|---|---|\n")
     for r in rows:
         f.write(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]:.4f} | {r[4]:.2f} | {r[5]:.4f} | {r[6]:g} |\n")
+    f.write(kept)
 print(open(out).read())
 PY
