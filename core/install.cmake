@@ -1,7 +1,7 @@
 # `cmake --install`: libraries, headers, executables, scripts, the robot and scenario data
 # and an exported CMake package, so that another project can
 #
-#   find_package(softwalk REQUIRED)                  # softwalk::core, ::config, ::hal_api, ::can_protocol
+#   find_package(softwalk REQUIRED)                  # softwalk::core, ::config, ::hal_api, ::can_protocol, ::hal_can
 #   find_package(softwalk REQUIRED COMPONENTS sim)   # also ::sim, ::hal_mujoco, ::telemetry, ::render, ::lcmtypes
 #
 # Included once at the end of the top-level CMakeLists.txt, when every target exists.
@@ -13,7 +13,7 @@ set(SOFTWALK_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/softwalk)
 set(SOFTWALK_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/softwalk)
 
 set(softwalk_core_export_targets)
-foreach(t softwalk_hal_api softwalk_core softwalk_config softwalk_can_protocol)
+foreach(t softwalk_hal_api softwalk_core softwalk_config softwalk_can_protocol softwalk_hal_can)
   if(TARGET ${t})
     list(APPEND softwalk_core_export_targets ${t})
   endif()

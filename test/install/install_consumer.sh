@@ -29,10 +29,11 @@ for f in include/softwalk/kinematics.hpp include/softwalk/hal/types.hpp \
          lib/cmake/softwalk/softwalkTargets.cmake \
          share/softwalk/config/robots/hrp4/robot.yaml share/softwalk/config/robots/hrp4/hrp4.urdf \
          share/softwalk/config/scenarios/paper_gravel.yaml \
-         bin/softwalk-sim bin/softwalk-log-export bin/softwalk-plot bin/softwalk_plot.py; do
+         lib/libsoftwalk_hal_can.a share/softwalk/config/robots/hrp4/can_bus.yaml \
+         bin/softwalk-sim bin/softwalk-robot bin/softwalk-log-export bin/softwalk-plot bin/softwalk_plot.py; do
   [[ -e "$prefix/$f" ]] || fail "missing after install: $f"
 done
-for x in bin/softwalk-sim bin/softwalk-log-export bin/softwalk-plot; do
+for x in bin/softwalk-sim bin/softwalk-robot bin/softwalk-log-export bin/softwalk-plot; do
   [[ -x "$prefix/$x" ]] || fail "not executable: $x"
 done
 ls "$prefix"/include/softwalk/hal/can/*.hpp > /dev/null 2>&1 || fail "no CAN protocol headers installed"
@@ -60,6 +61,7 @@ echo "$out"
 mass=$(sed -n 's/.* mass_kg \([0-9.]*\)$/\1/p' <<< "$out")
 [[ -n "$mass" ]] || fail "no mass printed"
 awk -v m="$mass" 'BEGIN { exit !(m > 38.0 && m < 38.2) }' || fail "mass $mass kg, expected 38.1 +- 0.1"
+[[ "$out" == *"can buses 4 joints 30"* ]] || fail "the consumer did not load the installed CAN bus map"
 
 # The sim component: same description, MuJoCo world built from the installed URDF.
 out_sim=$("$tmp/consumer/softwalk_consumer_sim") || fail "the sim consumer failed: $out_sim"

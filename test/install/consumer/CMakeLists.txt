@@ -6,7 +6,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 
 find_package(softwalk 0.1 REQUIRED)
-foreach(t softwalk::core softwalk::config softwalk::hal_api)
+foreach(t softwalk::core softwalk::config softwalk::hal_api softwalk::hal_can)
   if(NOT TARGET ${t})
     message(FATAL_ERROR "the softwalk package does not define ${t}")
   endif()
@@ -16,7 +16,7 @@ if(NOT EXISTS "${softwalk_CONFIG_DIR}/robots/hrp4/robot.yaml")
 endif()
 
 add_executable(softwalk_consumer main.cpp)
-target_link_libraries(softwalk_consumer PRIVATE softwalk::config softwalk::core)
+target_link_libraries(softwalk_consumer PRIVATE softwalk::config softwalk::core softwalk::hal_can)
 target_compile_definitions(softwalk_consumer PRIVATE
   SOFTWALK_INSTALLED_CONFIG_DIR="${softwalk_CONFIG_DIR}")
 
@@ -25,7 +25,7 @@ option(SOFTWALK_CONSUMER_SIM "Also link the sim component" OFF)
 if(SOFTWALK_CONSUMER_SIM)
   find_package(softwalk REQUIRED COMPONENTS sim)
   add_executable(softwalk_consumer_sim main.cpp)
-  target_link_libraries(softwalk_consumer_sim PRIVATE softwalk::config softwalk::core
+  target_link_libraries(softwalk_consumer_sim PRIVATE softwalk::config softwalk::core softwalk::hal_can
     softwalk::sim softwalk::hal_mujoco softwalk::telemetry softwalk::render)
   target_compile_definitions(softwalk_consumer_sim PRIVATE
     SOFTWALK_INSTALLED_CONFIG_DIR="${softwalk_CONFIG_DIR}" SOFTWALK_CONSUMER_SIM=1)
