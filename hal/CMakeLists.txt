@@ -7,3 +7,4 @@ target_link_libraries(softwalk_hal_api PUBLIC Eigen3::Eigen PRIVATE softwalk_war
 
 add_subdirectory(mujoco)
 add_subdirectory(can)
+add_subdirectory(lcm)
