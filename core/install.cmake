@@ -2,7 +2,7 @@
 # and an exported CMake package, so that another project can
 #
 #   find_package(softwalk REQUIRED)                  # softwalk::core, ::config, ::hal_api, ::can_protocol, ::hal_can
-#   find_package(softwalk REQUIRED COMPONENTS sim)   # also ::sim, ::hal_mujoco, ::telemetry, ::render, ::lcmtypes
+#   find_package(softwalk REQUIRED COMPONENTS sim)   # also ::sim, ::hal_mujoco, ::hal_lcm, ::telemetry, ::render, ::lcmtypes
 #
 # Included once at the end of the top-level CMakeLists.txt, when every target exists.
 # Two export sets so that a consumer of the controller alone needs neither MuJoCo nor LCM.
@@ -19,7 +19,7 @@ foreach(t softwalk_hal_api softwalk_core softwalk_config softwalk_can_protocol s
   endif()
 endforeach()
 set(softwalk_sim_export_targets)
-foreach(t softwalk_lcmtypes softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render)
+foreach(t softwalk_lcmtypes softwalk_hal_lcm softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render)
   if(TARGET ${t})
     list(APPEND softwalk_sim_export_targets ${t})
   endif()
@@ -63,7 +63,7 @@ else()
 endif()
 
 # Headers. Each include/ tree is laid out as it is included (softwalk/..., softwalk/hal/...).
-foreach(dir core/include hal/include hal/mujoco/include hal/can/include sim/include)
+foreach(dir core/include hal/include hal/mujoco/include hal/can/include hal/lcm/include sim/include)
   if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${dir})
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
       FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")

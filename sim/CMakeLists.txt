@@ -45,7 +45,7 @@ if(TARGET softwalk_hal_mujoco)
   add_executable(softwalk-sim softwalk_sim_main.cpp summary.cpp)
   target_link_libraries(softwalk-sim PRIVATE softwalk_sim softwalk_hal_mujoco softwalk_config
     softwalk_core softwalk_telemetry softwalk_render softwalk_can_emulator CLI11::CLI11
-    softwalk_warnings)
+    softwalk_hal_lcm softwalk_warnings)
   target_compile_definitions(softwalk-sim PRIVATE
     SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
     SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")

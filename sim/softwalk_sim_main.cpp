@@ -16,11 +16,17 @@
 #include "softwalk/geometry2d.hpp"
 #include "servo_emulator.hpp"
 #include "softwalk/hal/can/can_hal.hpp"
+#include "softwalk/hal/lcm_bridge.hpp"
+#include "softwalk/hal/lcm_hal.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/hal/mujoco_scenario.hpp"
 #include "softwalk/hal/safety_filter.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <CLI/CLI.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <poll.h>
 
 #include <unistd.h>
 
@@ -71,6 +77,7 @@ struct Options {
   double render_fps = 10.0;
   std::string hal = "mujoco";
   int fault = -1;
+  std::string bridge_url;
 };
 
 std::string fileText(const std::string& path) {
@@ -84,21 +91,6 @@ double tiltDeg(const Eigen::Matrix3d& R_world_base) {
   // Angle between the base z axis and the world vertical.
   const double c = std::clamp(R_world_base(2, 2), -1.0, 1.0);
   return std::acos(c) * 180.0 / M_PI;
-}
-
-/// The base pose that puts the lowest sole on the ground (z = 0) in posture q, with the
-/// feet centred on the world origin.
-Eigen::Isometry3d baseOnGround(const softwalk::KinematicModel& model,
-                               const softwalk::RobotDescription& robot, const Eigen::VectorXd& q) {
-  softwalk::KinematicData data(model);
-  softwalk::forwardKinematics(model, data, Eigen::Isometry3d::Identity(), q);
-  const Eigen::Vector3d left = softwalk::framePose(data, model.frameIndex(robot.sole_frames.left)).translation();
-  const Eigen::Vector3d right =
-      softwalk::framePose(data, model.frameIndex(robot.sole_frames.right)).translation();
-  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
-  const Eigen::Vector3d mid = 0.5 * (left + right);
-  base.translation() = Eigen::Vector3d(-mid.x(), -mid.y(), -std::min(left.z(), right.z()));
-  return base;
 }
 
 /// Whether the ZMP lies in the support area of the feet the reference has on the ground.
@@ -126,41 +118,6 @@ struct WalkMetrics {
   double comRms() const { return samples ? std::sqrt(com_error_sq_sum / samples) : 0.0; }
   double zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
 };
-
-/// The simulated world of a scenario. Everything random in it derives from the seed.
-softwalk::sim::WorldOptions worldOptions(const softwalk::Scenario& sc, unsigned long long seed) {
-  namespace sim = softwalk::sim;
-  sim::WorldOptions w;
-  w.timestep_s = sc.timing.physics_step_s;
-  switch (sc.terrain.kind) {
-    case softwalk::TerrainKind::Flat: w.terrain = sim::TerrainKind::Flat; break;
-    case softwalk::TerrainKind::Plank: w.terrain = sim::TerrainKind::Plank; break;
-    case softwalk::TerrainKind::Gravel: w.terrain = sim::TerrainKind::Gravel; break;
-    case softwalk::TerrainKind::PlankToGravel: w.terrain = sim::TerrainKind::PlankToGravel; break;
-  }
-  const softwalk::TerrainConfig& t = sc.terrain;
-  w.plank.thickness_m = t.plank_thickness_m;
-  w.plank.x_min_m = t.plank_x_min_m;
-  w.plank.x_max_m = t.plank_x_max_m;
-  w.gravel.seed = seed + 1;  // any seed, 0 included, gives a valid stone bed
-  w.gravel.x_min_m = t.gravel_x_min_m;
-  w.gravel.x_max_m = t.gravel_x_max_m;
-  w.gravel.y_min_m = t.gravel_y_min_m;
-  w.gravel.y_max_m = t.gravel_y_max_m;
-  w.gravel.stone_diameter_min_m = t.stone_diameter_min_m;
-  w.gravel.stone_diameter_max_m = t.stone_diameter_max_m;
-  w.gravel.mean_height_m = t.gravel_mean_height_m;
-  w.gravel.top_spread_m = t.gravel_top_spread_m;
-  if (sc.soles.kind == softwalk::SoleKind::Soft) {
-    w.sole = sim::SoleKind::SoftPads;
-    w.soft_sole.young_modulus_Pa = sc.soles.young_modulus_Pa;
-    w.soft_sole.poisson_ratio = sc.soles.poisson_ratio;
-    w.soft_sole.thickness_m = sc.soles.thickness_m;
-    w.soft_sole.pads_x = sc.soles.pads_x;
-    w.soft_sole.pads_y = sc.soles.pads_y;
-  }
-  return w;
-}
 
 int fail(const std::string& message, int code) {
   std::cerr << "softwalk-sim: " << message << "\n";
@@ -231,23 +188,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     return fail(scenario.robot.urdf_path + ": " + e.what(), kExitUsage);
   }
 
-  softwalk::hal::MujocoHalOptions hal_options;
-  hal_options.robot = scenario.robot;
-  hal_options.world = worldOptions(scenario, opt.seed);
-  const softwalk::SensorNoiseConfig& n = scenario.sensor_noise;
-  softwalk::hal::SensorNoiseOptions& noise = hal_options.noise;
-  noise.seed = opt.seed;
-  noise.joint_position_std_rad = n.joint_position_std_rad;
-  noise.joint_velocity_std_radps = n.joint_velocity_std_radps;
-  noise.ft_force_std_N = n.ft_force_std_N;
-  noise.ft_torque_std_Nm = n.ft_torque_std_Nm;
-  noise.ft_force_bias_std_N = n.ft_force_bias_std_N;
-  noise.ft_torque_bias_std_Nm = n.ft_torque_bias_std_Nm;
-  noise.imu_gyro_std_radps = n.imu_gyro_std_radps;
-  noise.imu_gyro_bias_std_radps = n.imu_gyro_bias_std_radps;
-  noise.imu_orientation_std_rad = n.imu_orientation_std_rad;
-  noise.imu_accel_std_mps2 = n.imu_accel_std_mps2;
-  softwalk::hal::MujocoHal sim_hal(hal_options);
+  softwalk::hal::MujocoHal sim_hal(softwalk::hal::mujocoHalOptions(scenario, opt.seed));
 
   softwalk::hal::HalDescription desc;
   desc.joint_names = model->jointNames();
@@ -260,6 +201,9 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
   // socketpairs to the servo emulator in front of the simulator.
   std::unique_ptr<can::CanHal> can_hal;
   std::unique_ptr<softwalk::sim::ServoEmulator> emulator;
+  std::unique_ptr<lcm::LCM> lcm_bus;  // before the bridge and the HAL that use it
+  std::unique_ptr<softwalk::hal::LcmBridge> bridge;
+  std::unique_ptr<softwalk::hal::LcmHal> lcm_hal;
   softwalk::hal::RobotHal* backend = &sim_hal;
   if (hal_kind == HalKind::Can) {
     can::BusMap map;
@@ -272,7 +216,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     // emulated servos boot Off and wait for the host.
     if (sim_hal.init(desc) != HalStatus::Ok || sim_hal.configure() != HalStatus::Ok)
       return fail(std::string("simulator: ") + sim_hal.lastError(), kExitUsage);
-    if (sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok ||
+    if (sim_hal.setInitialStateOnGround(softwalk::hal::baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok ||
         sim_hal.activate() != HalStatus::Ok)
       return fail(std::string("simulator: ") + sim_hal.lastError(), kExitFailed);
     softwalk::sim::ServoEmulatorOptions eo;
@@ -297,7 +241,25 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     can_hal->useLinks(std::move(host_ends));
     backend = can_hal.get();
   } else if (hal_kind == HalKind::Lcm) {
-    return fail("--hal lcm: not built in", kExitUsage);
+    // The simulator as the bridge process's hardware, in this process: one memq instance
+    // shared by the host HAL and the bridge, pumped in lockstep (hal/lcm/README.md).
+    if (sim_hal.init(desc) != HalStatus::Ok || sim_hal.configure() != HalStatus::Ok)
+      return fail(std::string("simulator: ") + sim_hal.lastError(), kExitUsage);
+    if (sim_hal.setInitialStateOnGround(softwalk::hal::baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok)
+      return fail(std::string("simulator: ") + sim_hal.lastError(), kExitFailed);
+    lcm_bus = std::make_unique<lcm::LCM>("memq://");
+    if (!lcm_bus->good()) return fail("cannot open LCM memq://", kExitFailed);
+    softwalk::hal::LcmBridgeOptions bo;
+    bo.lcm = lcm_bus.get();
+    bridge = std::make_unique<softwalk::hal::LcmBridge>(sim_hal, desc, bo);
+    if (bridge->open() != HalStatus::Ok) return fail(std::string("LCM bridge: ") + bridge->lastError(), kExitFailed);
+    softwalk::hal::LcmHalOptions lo;
+    lo.lcm = lcm_bus.get();
+    lo.clock = &sim_hal.clock();
+    softwalk::hal::LcmBridge* b = bridge.get();
+    lo.wait_hook = [b] { b->service(); };
+    lcm_hal = std::make_unique<softwalk::hal::LcmHal>(lo);
+    backend = lcm_hal.get();
   }
 
   // The controller talks to every backend through the same safety filter as to the robot.
@@ -315,7 +277,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
   if (hal.init(desc) != HalStatus::Ok) return fail(std::string("HAL init: ") + hal.lastError(), kExitUsage);
   if (hal.configure() != HalStatus::Ok) return fail(std::string("HAL configure: ") + hal.lastError(), kExitUsage);
   if (hal_kind == HalKind::Mujoco &&
-      sim_hal.setInitialStateOnGround(baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
+      sim_hal.setInitialStateOnGround(softwalk::hal::baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok) {
     // Feet centred on the origin, the lower foot's contact points (pads or sole) on the
     // terrain under them.
     return fail(std::string("HAL initial state: ") + sim_hal.lastError(), kExitFailed);
@@ -407,6 +369,11 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     if (emulator && !emulator->tick()) {
       hal_failed = true;
       failure = std::string("simulator: ") + sim_hal.lastError();
+      break;
+    }
+    if (bridge && bridge->service() < 0) {
+      hal_failed = true;
+      failure = std::string("LCM bridge: ") + bridge->lastError();
       break;
     }
     ++ticks_done;
@@ -554,6 +521,17 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
                                            {"stale_events", static_cast<double>(stale)},
                                            {"malformed", static_cast<double>(bad)}});
   }
+  if (lcm_hal) {
+    const softwalk::hal::LcmHalCounters& c = lcm_hal->counters();
+    summary.setObject("lcm_host", {{"states_accepted", static_cast<double>(c.states_accepted)},
+                                   {"states_rejected", static_cast<double>(c.rejected())},
+                                   {"late", static_cast<double>(c.late_states)},
+                                   {"stale_reads", static_cast<double>(c.stale_reads)}});
+    const softwalk::hal::LcmBridgeCounters& b = bridge->counters();
+    summary.setObject("lcm_bridge", {{"commands_applied", static_cast<double>(b.commands_applied)},
+                                     {"commands_rejected", static_cast<double>(b.rejected())},
+                                     {"watchdog_trips", static_cast<double>(b.watchdog_trips)}});
+  }
   if (fault) {
     // The verdict of a fault episode: detected (the expected event, after the injection),
     // reported, and ended in the documented safe state, without a non-finite value.
@@ -605,6 +583,108 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
   return -1;
 }
 
+/// --bridge URL: the simulator as the hardware of an LCM bridge process, for a host that
+/// runs the controller elsewhere (softwalk-robot with hal.kind lcm). The physics steps once
+/// per command, so the host's pacing sets the pace. Ends when the host deactivates after
+/// having been active, or after idle_s of wall time without a command.
+int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
+  using softwalk::hal::LifecycleState;
+  std::unique_ptr<softwalk::KinematicModel> model;
+  softwalk::Controller posture;  // only for the half-sitting posture of the start
+  try {
+    model = std::make_unique<softwalk::KinematicModel>(
+        softwalk::KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
+    posture.init(*model, scenario.robot, scenario.controller);
+  } catch (const std::exception& e) {
+    return fail(scenario.robot.urdf_path + ": " + e.what(), kExitUsage);
+  }
+  softwalk::hal::MujocoHal sim_hal(softwalk::hal::mujocoHalOptions(scenario, opt.seed));
+  softwalk::hal::HalDescription desc;
+  desc.joint_names = model->jointNames();
+  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
+  desc.imu_frame = scenario.robot.imu_frame;
+  desc.control_period_s = scenario.timing.control_period_s;
+  const Eigen::VectorXd q0 = posture.halfSitting();
+  if (sim_hal.init(desc) != HalStatus::Ok || sim_hal.configure() != HalStatus::Ok)
+    return fail(std::string("simulator: ") + sim_hal.lastError(), kExitUsage);
+  if (sim_hal.setInitialStateOnGround(softwalk::hal::baseOnGround(*model, scenario.robot, q0), q0) != HalStatus::Ok)
+    return fail(std::string("simulator: ") + sim_hal.lastError(), kExitFailed);
+  softwalk::hal::LcmBridgeOptions bo;
+  bo.lcm_url = opt.bridge_url;
+  softwalk::hal::LcmBridge bridge(sim_hal, desc, bo);
+  if (bridge.open() != HalStatus::Ok) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitUsage);
+  if (bridge.fileno() < 0)
+    return fail("LCM bridge: not connected at " + opt.bridge_url + " (for tcpq, start the relay first)", kExitFailed);
+  if (!opt.quiet)
+    std::fprintf(stderr, "softwalk-sim: %s: simulator serving as LCM bridge on %s\n", scenario.name.c_str(),
+                 opt.bridge_url.c_str());
+
+  using Steady = std::chrono::steady_clock;
+  const auto period = std::chrono::nanoseconds(std::llround(desc.control_period_s * 1e9));
+  auto deadline = Steady::now() + period;
+  auto last_command = Steady::now();
+  const double idle_s = 30.0;
+  bool was_active = false;
+  int after_done = 0;
+  bool fell = false;
+  double max_tilt = 0.0;
+  uint64_t applied_before = 0;
+  softwalk::hal::SimGroundTruth truth;
+  while (true) {
+    // service() is one bridge period (its watchdog counts them): run it when a message is
+    // there or the period is over, never in a spin (the timeout is rounded up).
+    const auto left = deadline - Steady::now();
+    if (left > Steady::duration::zero()) {
+      pollfd p{bridge.fileno(), POLLIN, 0};
+      const auto ms = std::chrono::ceil<std::chrono::milliseconds>(left).count();
+      if (::poll(&p, 1, static_cast<int>(ms)) <= 0 && Steady::now() < deadline) continue;
+    }
+    const int handled = bridge.service();
+    if (handled < 0) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);
+    const auto now = Steady::now();
+    if (handled > 0 || now >= deadline) deadline = now + period;
+    if (bridge.counters().commands_applied != applied_before) {
+      applied_before = bridge.counters().commands_applied;
+      last_command = now;
+      sim_hal.groundTruth(truth);
+      const double tilt = tiltDeg(truth.base_pose_world.linear());
+      max_tilt = std::max(max_tilt, tilt);
+      if (tilt > scenario.fall.max_tilt_deg || truth.com_pos_world.z() < scenario.fall.min_com_height_m) fell = true;
+    }
+    if (sim_hal.lifecycleState() == LifecycleState::Active) was_active = true;
+    if (was_active && sim_hal.lifecycleState() != LifecycleState::Active && ++after_done > 40) break;
+    if (std::chrono::duration<double>(now - last_command).count() > idle_s) {
+      if (!opt.quiet) std::fprintf(stderr, "softwalk-sim: bridge: no command for %.0f s, stopping\n", idle_s);
+      break;
+    }
+  }
+  sim_hal.groundTruth(truth);
+  const softwalk::hal::LcmBridgeCounters& c = bridge.counters();
+  softwalk::sim::JsonSummary summary;
+  summary.set("scenario", scenario.name);
+  summary.set("seed", static_cast<long long>(opt.seed));
+  summary.set("hal", "lcm-bridge");
+  summary.set("host_came_and_went", was_active);
+  summary.set("fell", fell);
+  summary.set("sim_time_s", 1e-9 * static_cast<double>(truth.stamp_ns));
+  summary.set("max_tilt_deg", max_tilt);
+  summary.set("com_height_m", truth.com_pos_world.z());
+  summary.setObject("lcm_bridge", {{"commands_applied", static_cast<double>(c.commands_applied)},
+                                   {"commands_held", static_cast<double>(c.commands_held)},
+                                   {"commands_rejected", static_cast<double>(c.rejected())},
+                                   {"states_published", static_cast<double>(c.states_published)},
+                                   {"watchdog_trips", static_cast<double>(c.watchdog_trips)}});
+  if (!opt.summary.empty()) {
+    std::string error;
+    if (!summary.write(opt.summary, error)) return fail(error, kExitFailed);
+  }
+  if (!opt.quiet)
+    std::fprintf(stderr, "softwalk-sim: bridge: %llu commands applied, %.2f s simulated, %s\n",
+                 static_cast<unsigned long long>(c.commands_applied), 1e-9 * static_cast<double>(truth.stamp_ns),
+                 fell ? "the robot FELL" : "the robot stayed up");
+  return was_active && !fell ? kExitCompleted : kExitFailed;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -646,6 +726,9 @@ int main(int argc, char** argv) {
                  "With a scenario listing can.faults: run only the episode of fault N (0-based); "
                  "default: every fault, one episode each")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--bridge", opt.bridge_url,
+                 "Run only the simulator, as the LCM bridge of a controller in another process "
+                 "(softwalk-robot, hal.kind lcm) on this LCM URL, e.g. tcpq://127.0.0.1:7700");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -660,6 +743,11 @@ int main(int argc, char** argv) {
     scenario = softwalk::loadScenario(opt.scenario);
   } catch (const softwalk::ConfigError& e) {
     return fail(e.what(), kExitUsage);
+  }
+  if (!opt.bridge_url.empty()) {
+    if (opt.bridge_url.find("://") == std::string::npos)
+      return fail("--bridge " + opt.bridge_url + ": expected an LCM URL such as tcpq://127.0.0.1:7700", kExitUsage);
+    return runBridge(scenario, opt);
   }
   const std::vector<softwalk::CanFaultConfig>& faults = scenario.can.faults;
   if (!faults.empty() && opt.hal != "can")

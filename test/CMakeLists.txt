@@ -136,4 +136,11 @@ if(TARGET softwalk_hal_lcm)
   add_test(NAME lcm.two_process_tcpq
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm/two_process_tcpq.sh $<TARGET_FILE:softwalk_lcm_two_process>)
   set_tests_properties(lcm.two_process_tcpq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  # The deployment path: softwalk-robot against softwalk-sim --bridge over tcpq, the gravel
+  # walk in real time. Alone on the machine: it is paced by the wall clock.
+  if(TARGET softwalk-robot AND TARGET softwalk-sim)
+    add_test(NAME lcm.sim_robot_tcpq COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm/sim_robot_tcpq.sh
+      $<TARGET_FILE:softwalk-sim> $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
+    set_tests_properties(lcm.sim_robot_tcpq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL ON)
+  endif()
 endif()

@@ -30,6 +30,7 @@ for f in include/softwalk/kinematics.hpp include/softwalk/hal/types.hpp \
          share/softwalk/config/robots/hrp4/robot.yaml share/softwalk/config/robots/hrp4/hrp4.urdf \
          share/softwalk/config/scenarios/paper_gravel.yaml \
          lib/libsoftwalk_hal_can.a share/softwalk/config/robots/hrp4/can_bus.yaml \
+         lib/libsoftwalk_hal_lcm.a include/softwalk/hal/lcm_hal.hpp include/softwalk_lcm/hal_state_t.hpp \
          bin/softwalk-sim bin/softwalk-robot bin/softwalk-log-export bin/softwalk-plot bin/softwalk_plot.py; do
   [[ -e "$prefix/$f" ]] || fail "missing after install: $f"
 done

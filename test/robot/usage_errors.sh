@@ -60,7 +60,9 @@ expect 2 "$tmp/bad_kind.yaml:3: hal.kind: expected one of mujoco, lcm, can, got 
 expect 1 "HAL configure: can0: (this kernel has no SocketCAN|no such CAN interface)" -- --config "$tmp/can.yaml"
 cfg can_bad_map "scenario: $scenario" 'hal:' '  kind: can' '  bus_map: nowhere.yaml' >/dev/null
 expect 2 "$tmp/can_bad_map.yaml:4: hal.bus_map: expected an existing bus map YAML" -- --config "$tmp/can_bad_map.yaml"
-expect 2 "$tmp/lcm.yaml:3: hal.kind: expected a HAL built into this softwalk-robot \(mujoco, can\), got \"lcm\" \(that backend is not built in yet\)" -- --config "$tmp/lcm.yaml"
+expect 2 "$tmp/lcm.yaml:3: hal.url: missing required key" -- --config "$tmp/lcm.yaml"
+cfg lcm_url "scenario: $scenario" 'hal:' '  kind: lcm' '  url: nowhere' >/dev/null
+expect 2 "$tmp/lcm_url.yaml:4: hal.url: expected an LCM URL such as tcpq://127.0.0.1:7700" -- --config "$tmp/lcm_url.yaml"
 expect 2 "$tmp/hal_key.yaml:4: hal.seeed: unknown key \(expected one of: kind, seed\)" -- --config "$tmp/hal_key.yaml"
 expect 2 "$tmp/rt_key.yaml:4: realtime.priority: unknown key" -- --config "$tmp/rt_key.yaml"
 expect 2 "$tmp/rt_range.yaml:4: realtime.fifo_priority: expected an integer in \[0, 99\], got \"120\"" -- --config "$tmp/rt_range.yaml"

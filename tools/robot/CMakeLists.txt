@@ -13,9 +13,9 @@ endif()
 
 # The runner config reuses the scenario loader's validating YAML reader (core/src/config).
 add_executable(softwalk-robot softwalk_robot_main.cpp runner_config.cpp hal_factory.cpp
-  mujoco_backend.cpp can_backend.cpp)
+  mujoco_backend.cpp can_backend.cpp lcm_backend.cpp)
 target_include_directories(softwalk-robot PRIVATE ${PROJECT_SOURCE_DIR}/core/src/config)
-target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_hal_mujoco softwalk_hal_can softwalk_sim
+target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_hal_mujoco softwalk_hal_can softwalk_hal_lcm softwalk_sim
   softwalk_config softwalk_core yaml-cpp CLI11::CLI11 softwalk_warnings)
 
 include(GNUInstallDirs)

@@ -329,13 +329,15 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "softwalk-robot: stopped by %s after %lld ticks (%d held): overruns %lld, missed periods "
                "%lld, tick work median %.0f us max %.0f us (tick %lld), lateness median %.0f us max %.0f us "
-               "(tick %lld), safe state %s (applied %s), safety events %lld, controller %s\n",
+               "(tick %lld), safe state %s (applied %s), safety events %lld, controller %s, steps "
+               "completed %d%s\n",
                why, static_cast<long long>(ps.ticks), held, static_cast<long long>(ps.overruns),
                static_cast<long long>(ps.missed_periods), ps.work_median_us, ps.work_max_us,
                static_cast<long long>(ps.work_max_tick), ps.lateness_median_us, ps.lateness_max_us,
                static_cast<long long>(ps.lateness_max_tick), hal::toString(filter->level()),
                hal::toString(applied.mode),
-               static_cast<long long>(status.event_count), softwalk::toString(controller.state()));
+               static_cast<long long>(status.event_count), softwalk::toString(controller.state()),
+               controller.telemetry().steps_completed, controller.telemetry().walk_finished ? " (walk finished)" : "");
   if (failure[0] != '\0') return fail(std::string("FAILED: ") + failure.data(), kExitFailed);
   return kExitStopped;
 }

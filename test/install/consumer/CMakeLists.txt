@@ -26,7 +26,7 @@ if(SOFTWALK_CONSUMER_SIM)
   find_package(softwalk REQUIRED COMPONENTS sim)
   add_executable(softwalk_consumer_sim main.cpp)
   target_link_libraries(softwalk_consumer_sim PRIVATE softwalk::config softwalk::core softwalk::hal_can
-    softwalk::sim softwalk::hal_mujoco softwalk::telemetry softwalk::render)
+    softwalk::sim softwalk::hal_mujoco softwalk::hal_lcm softwalk::telemetry softwalk::render)
   target_compile_definitions(softwalk_consumer_sim PRIVATE
     SOFTWALK_INSTALLED_CONFIG_DIR="${softwalk_CONFIG_DIR}" SOFTWALK_CONSUMER_SIM=1)
 endif()

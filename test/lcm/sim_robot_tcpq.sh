@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# The deployment path end to end in two processes: softwalk-robot (the controller, real-time
+# paced, hal.kind lcm) and softwalk-sim --bridge (the simulated HRP-4 as the bridge's
+# hardware) over tcpq, inside a network namespace with only loopback. The paper's gravel
+# walk must finish with no safety event and the robot up; SIGINT at the end of a second run
+# must stop the runner in damped hold, which the bridge applies.
+# Usage: sim_robot_tcpq.sh SIM ROBOT CONFIG_DIR. Exit 77 (skip) without a namespace or relay.
+set -u
+sim="$1"; robot="$2"; config="$3"
+port=7701
+url="tcpq://127.0.0.1:$port"
+jar=/usr/share/java/lcm.jar
+
+if [[ "${SOFTWALK_IN_NETNS:-}" != 1 ]]; then
+  command -v unshare >/dev/null || { echo "SKIP: unshare(1) not found (util-linux)"; exit 77; }
+  if ! out=$(unshare -n true 2>&1); then
+    echo "SKIP: unshare -n not permitted here ($out); needs root or user namespaces"; exit 77
+  fi
+  SOFTWALK_IN_NETNS=1 exec unshare -n bash "$0" "$@"
+fi
+command -v java >/dev/null && [[ -f $jar ]] || { echo "SKIP: no java or $jar (the tcpq relay)"; exit 77; }
+ip link set lo up || { echo "SKIP: cannot bring up loopback in the namespace"; exit 77; }
+
+tmp=$(mktemp -d)
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/null; rm -rf "$tmp"; }
+trap cleanup EXIT
+py=/usr/bin/python3
+
+java -cp "$jar" lcm.lcm.TCPService "$port" >"$tmp/relay.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null && break; sleep 0.1; done
+(exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null || { echo "FAIL: the relay does not listen"; cat "$tmp/relay.log"; exit 1; }
+
+run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
+  local name="$1" scenario="$2" duration="$3" signal_after="${4:-}"
+  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\"}" \
+    "realtime: {lock_memory: true, fifo_priority: 40, required: false}" "duration_s: $duration" \
+    "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
+  "$sim" --scenario "$scenario" --bridge "$url" --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
+  local bridge=$!
+  pids+=("$bridge")
+  sleep 0.5  # the bridge subscribes before the host's first request (the host also resends)
+  if [[ -n $signal_after ]]; then
+    "$robot" --config "$tmp/$name.yaml" >"$tmp/$name.robot.log" 2>&1 &
+    local host=$!
+    sleep "$signal_after"; kill -INT "$host"; wait "$host"; host_rc=$?
+  else
+    "$robot" --config "$tmp/$name.yaml" >"$tmp/$name.robot.log" 2>&1; host_rc=$?
+  fi
+  wait "$bridge"; bridge_rc=$?
+  cat "$tmp/$name.robot.log" "$tmp/$name.bridge.log"
+}
+
+scenario="$config/scenarios/paper_gravel.yaml"
+run walk "$scenario" 21
+[[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: walk: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
+grep -q "(walk finished)" "$tmp/walk.robot.log" || { echo "FAIL: the walk did not finish"; exit 1; }
+# (The runner exits 1 on any safety event but the stop it requests itself.)
+$py - "$tmp/walk.bridge.json" <<'PY' || exit 1
+import json, sys
+s = json.load(open(sys.argv[1]))
+b = s["lcm_bridge"]
+bad = []
+if s["fell"] or not s["host_came_and_went"]: bad.append("fell or no host")
+if s["max_tilt_deg"] > 5: bad.append("tilt %.1f deg" % s["max_tilt_deg"])
+if b["commands_rejected"] or b["watchdog_trips"]: bad.append("rejected %d, watchdog %d" % (b["commands_rejected"], b["watchdog_trips"]))
+if b["commands_applied"] < 21 * 200 * 0.95: bad.append("only %d commands" % b["commands_applied"])
+if bad: print("FAIL: bridge:", "; ".join(bad)); print(json.dumps(s, indent=1)); sys.exit(1)
+print("ok: bridge applied %d commands, %.1f s simulated, max tilt %.2f deg" % (b["commands_applied"], s["sim_time_s"], s["max_tilt_deg"]))
+PY
+
+run stop "$config/scenarios/standing.yaml" 0 3
+[[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: SIGINT stop: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
+grep -q "stopped by SIGINT" "$tmp/stop.robot.log" && grep -q "safe state damped_hold (applied damped_hold)" "$tmp/stop.robot.log" ||
+  { echo "FAIL: SIGINT did not end in damped hold"; exit 1; }
+echo "ok: the gravel walk over $url in two processes; SIGINT stops in damped hold"
