@@ -37,7 +37,11 @@ run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
   printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\"}" \
     "realtime: {lock_memory: true, fifo_priority: 40, required: false}" "duration_s: $duration" \
     "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
-  "$sim" --scenario "$scenario" --bridge "$url" --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
+  # The bridge stands for the robot's hardware process: real-time too where permitted (a
+  # 15 ms stall of either side is a stale state, and the runner stops in damped hold).
+  local rt=()
+  chrt -f 30 true 2>/dev/null && rt=(chrt -f 30)
+  "${rt[@]}" "$sim" --scenario "$scenario" --bridge "$url" --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
   local bridge=$!
   pids+=("$bridge")
   sleep 0.5  # the bridge subscribes before the host's first request (the host also resends)
