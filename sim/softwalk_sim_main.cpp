@@ -155,6 +155,49 @@ std::vector<std::pair<std::string, softwalk::hal::can::ServoSettings>> servoSett
   return out;
 }
 
+/// The CAN HAL's counters as a telemetry message (fixed arrays, no allocation).
+void fillCanStatus(const softwalk::hal::can::CanHal& can, const softwalk::hal::RobotState& state,
+                   int64_t tick, int64_t stamp_ns, softwalk_lcm::can_status_t& m) {
+  m.utime = stamp_ns / 1000;
+  m.tick = tick;
+  const auto& buses = can.busCounters();
+  const auto& joints = can.jointCounters();
+  m.num_buses = static_cast<int32_t>(std::min<size_t>(buses.size(), softwalk_lcm::can_status_t::MAX_BUSES));
+  m.num_joints = static_cast<int32_t>(std::min<size_t>(state.joint_status.size(), softwalk_lcm::can_status_t::MAX_JOINTS));
+  for (int b = 0; b < m.num_buses; ++b) {
+    const auto& c = buses[static_cast<size_t>(b)];
+    m.tx_frames[b] = c.tx_frames;
+    m.tx_dropped[b] = c.tx_dropped;
+    m.tx_failed[b] = c.tx_failed;
+    m.rx_frames[b] = c.rx_frames;
+    m.rx_unknown[b] = c.rx_unknown;
+    m.rx_failed[b] = c.rx_failed;
+    m.error_frames[b] = c.error_frames;
+    m.bus_off_events[b] = c.bus_off_events;
+    m.restarts[b] = c.restarts;
+    m.bus_off[b] = c.bus_off;
+  }
+  for (int j = 0; j < m.num_joints; ++j) {
+    const auto& c = joints[static_cast<size_t>(j)];
+    m.joint_status[j] = static_cast<int8_t>(state.joint_status[static_cast<size_t>(j)]);
+    m.servo_state[j] = static_cast<int8_t>(c.servo_state);
+    m.fault_bits[j] = c.fault_bits;
+    m.fault_code[j] = c.fault_code;
+    m.motor_temperature_C[j] = static_cast<int16_t>(c.motor_temperature_C);
+    m.supply_voltage_V[j] = static_cast<float>(c.supply_voltage_V);
+    m.feedback_frames[j] = static_cast<int32_t>(c.feedback_frames);
+    m.bad_crc[j] = static_cast<int32_t>(c.bad_crc);
+    m.bad_length[j] = static_cast<int32_t>(c.bad_length);
+    m.bad_id[j] = static_cast<int32_t>(c.bad_id);
+    m.bad_field[j] = static_cast<int32_t>(c.bad_field);
+    m.duplicates[j] = static_cast<int32_t>(c.duplicates);
+    m.late[j] = static_cast<int32_t>(c.late);
+    m.slow_gaps[j] = static_cast<int32_t>(c.slow_gaps);
+    m.stale_events[j] = static_cast<int32_t>(c.stale_events);
+    m.saturated_commands[j] = static_cast<int32_t>(c.saturated_commands);
+  }
+}
+
 bool stateFinite(const softwalk::hal::RobotState& st) {
   for (Eigen::Index i = 0; i < st.joint_position.size(); ++i)
     if (st.joint_valid[i] && (!std::isfinite(st.joint_position[i]) || !std::isfinite(st.joint_velocity[i])))
@@ -318,6 +361,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
 
   softwalk::sim::TelemetryLog telemetry_log;
   softwalk::sim::TelemetryPublisher live;
+  softwalk_lcm::can_status_t can_status{};
   if (!opt.log.empty() || !opt.lcm_url.empty()) {
     softwalk::sim::TelemetryLogMetadata meta;
     meta.softwalk_version = SOFTWALK_VERSION;
@@ -393,6 +437,10 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     if (live.running()) {
       live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth,
                 tick_us.back());
+    }
+    if (can_hal && telemetry_log.isOpen() && tel.tick % softwalk::sim::kCanStatusEveryTicks == 0) {
+      fillCanStatus(*can_hal, state, tel.tick, state.stamp_ns, can_status);
+      if (!telemetry_log.recordCanStatus(state.stamp_ns, can_status)) return fail(telemetry_log.lastError(), kExitFailed);
     }
     if (tel.state == softwalk::ControllerState::Walking) {
       // Measured = the simulator's true COM (what the robot did, not what the estimator

@@ -43,7 +43,7 @@ const std::array<LogChannelInfo, kNumLogChannels>& channelTable() {
     static const std::string names[] = {typeName<robot_state_t>(),    typeName<joint_command_t>(),
                                         typeName<stabilizer_t>(),     typeName<controller_status_t>(),
                                         typeName<loop_timing_t>(),    typeName<sim_truth_t>(),
-                                        typeName<log_metadata_t>()};
+                                        typeName<log_metadata_t>(),   typeName<can_status_t>()};
     return std::array<LogChannelInfo, kNumLogChannels>{{
         {LogChannel::RobotState, SOFTWALK_ROBOT_STATE, names[0].c_str(), robot_state_t::getHash()},
         {LogChannel::CommandDesired, SOFTWALK_COMMAND_DESIRED, names[1].c_str(), joint_command_t::getHash()},
@@ -54,6 +54,7 @@ const std::array<LogChannelInfo, kNumLogChannels>& channelTable() {
         {LogChannel::LoopTiming, SOFTWALK_LOOP_TIMING, names[4].c_str(), loop_timing_t::getHash()},
         {LogChannel::SimTruth, SOFTWALK_SIM_TRUTH, names[5].c_str(), sim_truth_t::getHash()},
         {LogChannel::Metadata, SOFTWALK_METADATA, names[6].c_str(), log_metadata_t::getHash()},
+        {LogChannel::CanStatus, SOFTWALK_CAN_STATUS, names[7].c_str(), can_status_t::getHash()},
     }};
   }();
   return table;
@@ -245,6 +246,7 @@ PayloadCheck checkPayload(LogChannel channel, const void* data, int64_t size) {
     case LogChannel::LoopTiming: return checkFixedMessage<loop_timing_t>(size);
     case LogChannel::SimTruth: return checkFixedMessage<sim_truth_t>(size);
     case LogChannel::Metadata: return checkMetadata(bytes, size);
+    case LogChannel::CanStatus: return checkFixedMessage<can_status_t>(size);
   }
   return PayloadCheck::WrongFingerprint;
 }
@@ -318,7 +320,8 @@ void TelemetryLog::open(const std::string& path, const TelemetryLogMetadata& met
   // One buffer large enough for every per-tick message.
   const int largest = std::max({robot_state_.getEncodedSize(), desired_.getEncodedSize(),
                                 stabilizer_.getEncodedSize(), status_.getEncodedSize(),
-                                timing_.getEncodedSize(), truth_.getEncodedSize()});
+                                timing_.getEncodedSize(), truth_.getEncodedSize(),
+                                softwalk_lcm::can_status_t().getEncodedSize()});
   buffer_.assign(static_cast<size_t>(std::max(largest, meta.getEncodedSize())), 0);
   events_.clear();
   for (const LogChannelInfo& c : channelTable()) {
@@ -406,6 +409,19 @@ bool TelemetryLog::record(int64_t tick, int64_t stamp_ns, const hal::RobotState&
          write(LogChannel::ControllerStatus, utime, status_) &&
          write(LogChannel::LoopTiming, utime, timing_) &&
          write(LogChannel::SimTruth, utime, truth_);
+}
+
+bool TelemetryLog::recordCanStatus(int64_t stamp_ns, const softwalk_lcm::can_status_t& status) {
+  if (!file_) {
+    fail("recordCanStatus: the log is not open");
+    return false;
+  }
+  if (status.num_joints != num_joints_ || status.num_joints > softwalk_lcm::can_status_t::MAX_JOINTS ||
+      status.num_buses < 0 || status.num_buses > softwalk_lcm::can_status_t::MAX_BUSES) {
+    fail("recordCanStatus: joint or bus count does not match the log");
+    return false;
+  }
+  return write(LogChannel::CanStatus, stamp_ns / 1000, status);
 }
 
 bool TelemetryLog::close() {
@@ -637,6 +653,13 @@ LogReadResult readTelemetryLog(const std::string& path, TelemetryLogVisitor& vis
         softwalk_lcm::sim_truth_t m;
         ok = decodeChecked(*ev, m);
         if (ok) visitor.onSimTruth(ev->timestamp, m);
+        break;
+      }
+      case LogChannel::CanStatus: {
+        softwalk_lcm::can_status_t m;
+        ok = decodeChecked(*ev, m) && m.num_buses >= 0 && m.num_buses <= softwalk_lcm::can_status_t::MAX_BUSES &&
+             jointsMatch(m.num_joints);
+        if (ok) visitor.onCanStatus(ev->timestamp, m);
         break;
       }
       case LogChannel::Metadata: break;
@@ -892,6 +915,45 @@ void columns(Row& r, int64_t ts, const softwalk_lcm::sim_truth_t& m, const std::
   r.sides("pads_in_contact", "-", m.pads_in_contact);
 }
 
+void columns(Row& r, int64_t ts, const softwalk_lcm::can_status_t& m, const std::vector<std::string>& joints) {
+  r.integer("timestamp", "us", ts);
+  r.integer("utime", "us", m.utime);
+  r.integer("tick", "-", m.tick);
+  for (int b = 0; b < m.num_buses; ++b) {
+    const std::string p = "bus" + std::to_string(b) + ".";
+    r.integer(p + "tx_frames", "-", m.tx_frames[b]);
+    r.integer(p + "tx_dropped", "-", m.tx_dropped[b]);
+    r.integer(p + "tx_failed", "-", m.tx_failed[b]);
+    r.integer(p + "rx_frames", "-", m.rx_frames[b]);
+    r.integer(p + "rx_unknown", "-", m.rx_unknown[b]);
+    r.integer(p + "rx_failed", "-", m.rx_failed[b]);
+    r.integer(p + "error_frames", "-", m.error_frames[b]);
+    r.integer(p + "bus_off_events", "-", m.bus_off_events[b]);
+    r.integer(p + "restarts", "-", m.restarts[b]);
+    r.integer(p + "bus_off", "-", m.bus_off[b] ? 1 : 0);
+  }
+  for (int j = 0; j < m.num_joints; ++j) {
+    const std::string p = (static_cast<size_t>(j) < joints.size() ? joints[static_cast<size_t>(j)]
+                                                                  : "joint" + std::to_string(j)) + ".";
+    r.integer(p + "joint_status", "-", m.joint_status[j]);
+    r.integer(p + "servo_state", "-", m.servo_state[j]);
+    r.integer(p + "fault_bits", "-", m.fault_bits[j]);
+    r.integer(p + "fault_code", "-", m.fault_code[j]);
+    r.integer(p + "motor_temperature", "degC", m.motor_temperature_C[j]);
+    r.num(p + "supply_voltage", "V", m.supply_voltage_V[j]);
+    r.integer(p + "feedback_frames", "-", m.feedback_frames[j]);
+    r.integer(p + "bad_crc", "-", m.bad_crc[j]);
+    r.integer(p + "bad_length", "-", m.bad_length[j]);
+    r.integer(p + "bad_id", "-", m.bad_id[j]);
+    r.integer(p + "bad_field", "-", m.bad_field[j]);
+    r.integer(p + "duplicates", "-", m.duplicates[j]);
+    r.integer(p + "late", "-", m.late[j]);
+    r.integer(p + "slow_gaps", "-", m.slow_gaps[j]);
+    r.integer(p + "stale_events", "-", m.stale_events[j]);
+    r.integer(p + "saturated_commands", "-", m.saturated_commands[j]);
+  }
+}
+
 class CsvExporter final : public TelemetryLogVisitor {
  public:
   explicit CsvExporter(std::filesystem::path dir) : dir_(std::move(dir)) {}
@@ -932,6 +994,9 @@ class CsvExporter final : public TelemetryLogVisitor {
   }
   void onSimTruth(int64_t ts, const softwalk_lcm::sim_truth_t& m) override {
     row(LogChannel::SimTruth, "sim_truth.csv", ts, m);
+  }
+  void onCanStatus(int64_t ts, const softwalk_lcm::can_status_t& m) override {
+    row(LogChannel::CanStatus, "can_status.csv", ts, m);
   }
 
   bool close() {

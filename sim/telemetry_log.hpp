@@ -28,6 +28,7 @@
 #include "softwalk/hal/types.hpp"
 #include "softwalk/robot_description.hpp"
 
+#include <softwalk_lcm/can_status_t.hpp>
 #include <softwalk_lcm/controller_status_t.hpp>
 #include <softwalk_lcm/joint_command_t.hpp>
 #include <softwalk_lcm/log_metadata_t.hpp>
@@ -60,6 +61,9 @@ inline constexpr const char* SOFTWALK_CONTROLLER_STATUS = "SOFTWALK_CONTROLLER_S
 inline constexpr const char* SOFTWALK_LOOP_TIMING = "SOFTWALK_LOOP_TIMING";
 inline constexpr const char* SOFTWALK_SIM_TRUTH = "SOFTWALK_SIM_TRUTH";
 inline constexpr const char* SOFTWALK_METADATA = "SOFTWALK_METADATA";
+/// Optional: written only by runs through the CAN HAL, every kCanStatusEveryTicks ticks.
+inline constexpr const char* SOFTWALK_CAN_STATUS = "SOFTWALK_CAN_STATUS";
+inline constexpr int kCanStatusEveryTicks = 10;
 
 /// The channels of a softwalk log, in the order of a tick's events (metadata last here,
 /// although it is the log's first event).
@@ -72,8 +76,9 @@ enum class LogChannel : int {
   LoopTiming,
   SimTruth,
   Metadata,
+  CanStatus,  ///< optional (--hal can), not every tick
 };
-inline constexpr int kNumLogChannels = 8;
+inline constexpr int kNumLogChannels = 9;
 
 /// Channel name, lcm type name ("softwalk_lcm.stabilizer_t") and fingerprint of a channel.
 struct LogChannelInfo {
@@ -133,6 +138,10 @@ class TelemetryLog {
               const hal::JointCommand& desired, const hal::JointCommand& applied,
               const ControllerTelemetry& telemetry, const EstimatorOutput& estimate,
               const hal::SimGroundTruth& truth, double tick_duration_us);
+
+  /// The optional CAN status event (SOFTWALK_CAN_STATUS), stamped like record()'s. Its
+  /// num_joints must be the joint count given at open. Same failure rules as record().
+  bool recordCanStatus(int64_t stamp_ns, const softwalk_lcm::can_status_t& status);
 
   /// Flushes and closes; false if the final flush failed. Safe to call twice.
   bool close();
@@ -201,6 +210,7 @@ class TelemetryLogVisitor {
   virtual void onControllerStatus(int64_t, const softwalk_lcm::controller_status_t&) {}
   virtual void onLoopTiming(int64_t, const softwalk_lcm::loop_timing_t&) {}
   virtual void onSimTruth(int64_t, const softwalk_lcm::sim_truth_t&) {}
+  virtual void onCanStatus(int64_t, const softwalk_lcm::can_status_t&) {}
 };
 
 enum class LogReadStatus {

@@ -139,8 +139,9 @@ struct TelemetryPublisherOptions {
   /// Ring slots (power of two). At 200 Hz, 256 slots hold 1.3 s of ticks.
   size_t ring_capacity = 256;
   /// Per LogChannel: publish on ticks with tick % n == 0 (1 every tick, 0 never). For
-  /// Metadata: repeat period in ticks (0: only once, at start).
-  std::array<int, kNumLogChannels> decimation{1, 1, 1, 1, 1, 1, 1, 200};
+  /// Metadata: repeat period in ticks (0: only once, at start). CanStatus is written to
+  /// the log only (softwalk-sim --hal can); the live publisher does not carry it.
+  std::array<int, kNumLogChannels> decimation{1, 1, 1, 1, 1, 1, 1, 200, 0};
   /// Put the wall-clock tick duration into loop_timing_t (a live view wants it; a log
   /// written for reproducibility does not, see TelemetryLogOptions).
   bool record_tick_duration = true;
@@ -608,6 +609,7 @@ inline PushResult TelemetryPublisher::push(int64_t tick, int64_t stamp_ns, const
 
   uint32_t mask = 0;
   for (int c = 0; c < kNumLogChannels; ++c) {
+    if (c == static_cast<int>(LogChannel::CanStatus)) continue;  // not captured here (log only)
     const int every = options_.decimation[static_cast<size_t>(c)];
     if (every > 0 && tick % every == 0) mask |= 1u << static_cast<unsigned>(c);
   }

@@ -59,8 +59,25 @@ out=$("$sim" --scenario "$config/scenarios/can_faults.yaml" --hal can --fault 99
 [[ $rc -eq 2 && $out == *"lists"* ]] || { echo "FAIL: --fault 99: exit $rc: $out"; exit 1; }
 out=$("$sim" --scenario "$config/scenarios/can_faults.yaml" --hal can --log "$tmp/x.lcmlog" --quiet 2>&1); rc=$?
 [[ $rc -eq 2 && $out == *"--fault N"* ]] || { echo "FAIL: campaign with --log: exit $rc: $out"; exit 1; }
-"$sim" --scenario "$config/scenarios/can_faults.yaml" --hal can --fault 9 --summary "$tmp/one.json" --quiet ||
-  { echo "FAIL: one fault episode"; exit 1; }
+"$sim" --scenario "$config/scenarios/can_faults.yaml" --hal can --fault 9 --summary "$tmp/one.json" \
+  --log "$tmp/one.lcmlog" --quiet || { echo "FAIL: one fault episode"; exit 1; }
 [[ $($py -c "import json,sys; print(json.load(open(sys.argv[1]))['fault_kind'])" "$tmp/one.json") == bus_off ]] ||
   { echo "FAIL: --fault 9 is not the bus-off episode"; exit 1; }
+# The HAL's counters are in the log (SOFTWALK_CAN_STATUS): the bus-off of can1 (bus 1) and
+# its joints' status show, the other buses stay clean.
+export_tool="$(dirname "$sim")/../tools/softwalk-log-export"
+"$export_tool" "$tmp/one.lcmlog" --csv "$tmp/csv" --quiet || { echo "FAIL: the fault episode's log does not read back"; exit 1; }
+$py - "$tmp/csv/can_status.csv" <<'PY' || exit 1
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+last = rows[-1]
+col = lambda name: int(last[name])
+bad = []
+if len(rows) < 100: bad.append("%d rows" % len(rows))
+if col("bus1.bus_off[-]") != 1 or col("bus1.bus_off_events[-]") != 1: bad.append("bus-off of bus 1 not recorded")
+if col("bus0.bus_off[-]") or col("bus2.bus_off[-]") or col("bus3.bus_off[-]"): bad.append("bus-off on another bus")
+if col("L_KNEE_P.joint_status[-]") != 3: bad.append("L_KNEE_P status %d, expected 3 (bus-off)" % col("L_KNEE_P.joint_status[-]"))
+if col("R_KNEE_P.joint_status[-]") != 0: bad.append("R_KNEE_P status %d" % col("R_KNEE_P.joint_status[-]"))
+if bad: print("FAIL: can_status.csv:", "; ".join(bad)); sys.exit(1)
+PY
 echo "ok: paper_gravel through --hal can, reproducible; every CAN fault detected and safe"

@@ -228,7 +228,9 @@ TEST(TelemetryPublisher, PublishesTheBytesTheLogWrites) {
   EXPECT_EQ(pub.dropped(), 0);
   EXPECT_EQ(pub.publishErrors(), 0);
   for (const LogChannelInfo& c : logChannels()) {
-    EXPECT_EQ(pub.published(c.channel), c.channel == LogChannel::Metadata ? 1 : kTicks) << c.name;
+    // The CAN status is the CAN HAL's and goes to the log only (softwalk-sim --hal can).
+    const int64_t expected = c.channel == LogChannel::Metadata ? 1 : (c.channel == LogChannel::CanStatus ? 0 : kTicks);
+    EXPECT_EQ(pub.published(c.channel), expected) << c.name;
   }
 }
 

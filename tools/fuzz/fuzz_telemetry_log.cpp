@@ -69,6 +69,7 @@ void payloadMode(LogChannel channel, const uint8_t* data, size_t size) {
     case LogChannel::LoopTiming: decodeAccepted<loop_timing_t>(data, size); break;
     case LogChannel::SimTruth: decodeAccepted<sim_truth_t>(data, size); break;
     case LogChannel::Metadata: decodeAccepted<log_metadata_t>(data, size, false); break;
+    case LogChannel::CanStatus: decodeAccepted<can_status_t>(data, size); break;
   }
 }
 
