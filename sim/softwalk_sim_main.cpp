@@ -16,6 +16,7 @@
 #include "softwalk/geometry2d.hpp"
 #include "servo_emulator.hpp"
 #include "softwalk/hal/can/can_hal.hpp"
+#include "softwalk/hal/can/servo_settings.hpp"
 #include "softwalk/hal/lcm_bridge.hpp"
 #include "softwalk/hal/lcm_hal.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
@@ -133,28 +134,6 @@ HalKind halKindOf(const std::string& s) {
   return HalKind::Mujoco;
 }
 
-/// Servo settings the CAN HAL writes into each servo: the simulated servo's gains (the
-/// same robot description), the URDF's limits.
-std::vector<std::pair<std::string, softwalk::hal::can::ServoSettings>> servoSettings(
-    const softwalk::KinematicModel& model, const softwalk::RobotDescription& robot) {
-  std::vector<std::pair<std::string, softwalk::hal::can::ServoSettings>> out;
-  for (int i = 0; i < model.numJoints(); ++i) {
-    const std::string& name = model.jointNames()[static_cast<size_t>(i)];
-    const softwalk::ServoModel& servo = robot.servoFor(name);
-    softwalk::hal::can::ServoSettings s;
-    s.kp_Nm_per_rad = servo.kp_Nm_per_rad;
-    s.kd_Nms_per_rad = servo.kd_Nms_per_rad;
-    s.hold_kd_Nms_per_rad = servo.kd_Nms_per_rad;
-    s.torque_limit_Nm = std::isfinite(model.jointEffortLimit()[i]) ? model.jointEffortLimit()[i] : 327.67;
-    s.position_min_rad = std::max(-7.0, model.jointLower()[i]);
-    s.position_max_rad = std::min(7.0, model.jointUpper()[i]);
-    s.velocity_limit_radps =
-        std::isfinite(model.jointVelocityLimit()[i]) ? model.jointVelocityLimit()[i] : 50.0;
-    out.emplace_back(name, s);
-  }
-  return out;
-}
-
 /// The CAN HAL's counters as a telemetry message (fixed arrays, no allocation).
 void fillCanStatus(const softwalk::hal::can::CanHal& can, const softwalk::hal::RobotState& state,
                    int64_t tick, int64_t stamp_ns, softwalk_lcm::can_status_t& m) {
@@ -233,11 +212,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
 
   softwalk::hal::MujocoHal sim_hal(softwalk::hal::mujocoHalOptions(scenario, opt.seed));
 
-  softwalk::hal::HalDescription desc;
-  desc.joint_names = model->jointNames();
-  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
-  desc.imu_frame = scenario.robot.imu_frame;
-  desc.control_period_s = scenario.timing.control_period_s;
+  const softwalk::hal::HalDescription desc = softwalk::hal::halDescription(*model, scenario);
   const Eigen::VectorXd q0 = controller.halfSitting();
 
   // The backend the controller talks to: the simulator itself, or the CAN HAL over
@@ -276,7 +251,7 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
     if (!emulator->start(desc, std::move(device_ends), error)) return fail(error, kExitUsage);
     can::CanHalOptions co;
     co.map = map;
-    co.servos = servoSettings(*model, scenario.robot);
+    co.servos = can::servoSettings(*model, scenario.robot);
     co.clock = &sim_hal.clock();
     softwalk::sim::ServoEmulator* emu = emulator.get();
     co.wait_hook = [emu] { emu->service(); };
@@ -647,11 +622,7 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
     return fail(scenario.robot.urdf_path + ": " + e.what(), kExitUsage);
   }
   softwalk::hal::MujocoHal sim_hal(softwalk::hal::mujocoHalOptions(scenario, opt.seed));
-  softwalk::hal::HalDescription desc;
-  desc.joint_names = model->jointNames();
-  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
-  desc.imu_frame = scenario.robot.imu_frame;
-  desc.control_period_s = scenario.timing.control_period_s;
+  const softwalk::hal::HalDescription desc = softwalk::hal::halDescription(*model, scenario);
   const Eigen::VectorXd q0 = posture.halfSitting();
   if (sim_hal.init(desc) != HalStatus::Ok || sim_hal.configure() != HalStatus::Ok)
     return fail(std::string("simulator: ") + sim_hal.lastError(), kExitUsage);

@@ -8,11 +8,12 @@ target_link_libraries(softwalk_can_protocol PRIVATE softwalk_warnings)
 
 # The SocketCAN backend of the HAL (host side of the protocol): frame links over any
 # descriptor carrying struct can_frame records, the bus map, the HAL.
-add_library(softwalk_hal_can STATIC src/frame_link.cpp src/bus_map.cpp src/can_hal.cpp)
+add_library(softwalk_hal_can STATIC src/frame_link.cpp src/bus_map.cpp src/can_hal.cpp
+  src/servo_settings.cpp)
 add_library(softwalk::hal_can ALIAS softwalk_hal_can)
 target_include_directories(softwalk_hal_can PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # The bus map reuses the configuration reader's file:line:key errors.
 target_include_directories(softwalk_hal_can PRIVATE ${PROJECT_SOURCE_DIR}/core/src/config)
-target_link_libraries(softwalk_hal_can PUBLIC softwalk_can_protocol softwalk::hal_api
+target_link_libraries(softwalk_hal_can PUBLIC softwalk_can_protocol softwalk::hal_api softwalk_core
   PRIVATE softwalk_config yaml-cpp softwalk_warnings)

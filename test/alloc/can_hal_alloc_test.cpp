@@ -4,6 +4,7 @@
 #include "servo_emulator.hpp"
 #include "softwalk/config.hpp"
 #include "softwalk/hal/can/can_hal.hpp"
+#include "softwalk/hal/can/servo_settings.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <gtest/gtest.h>
@@ -37,13 +38,7 @@ TEST(CanHalAllocations, ReadAndWriteAllocateNothing) {
   ASSERT_TRUE(emulator.start(desc, std::move(device), error)) << error;
   hal::can::CanHalOptions co;
   co.map = map;
-  for (const std::string& name : model.jointNames()) {
-    hal::can::ServoSettings s;
-    s.kp_Nm_per_rad = scenario.robot.servoFor(name).kp_Nm_per_rad;
-    s.kd_Nms_per_rad = scenario.robot.servoFor(name).kd_Nms_per_rad;
-    s.torque_limit_Nm = 300.0;
-    co.servos.emplace_back(name, s);
-  }
+  co.servos = hal::can::servoSettings(model, scenario.robot);
   co.clock = &sim.clock();
   co.wait_hook = [&emulator] { emulator.service(); };
   hal::can::CanHal can_hal(co);

@@ -4,6 +4,7 @@
 #include "servo_emulator.hpp"
 #include "softwalk/config.hpp"
 #include "softwalk/hal/can/can_hal.hpp"
+#include "softwalk/hal/can/servo_settings.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <gtest/gtest.h>
@@ -44,15 +45,7 @@ struct Stack {
 
     can::CanHalOptions co;
     co.map = map;
-    for (int i = 0; i < model->numJoints(); ++i) {
-      const std::string& name = model->jointNames()[static_cast<size_t>(i)];
-      can::ServoSettings s;
-      s.kp_Nm_per_rad = scenario.robot.servoFor(name).kp_Nm_per_rad;
-      s.kd_Nms_per_rad = scenario.robot.servoFor(name).kd_Nms_per_rad;
-      s.hold_kd_Nms_per_rad = s.kd_Nms_per_rad;
-      s.torque_limit_Nm = 300.0;
-      co.servos.emplace_back(name, s);
-    }
+    co.servos = can::servoSettings(*model, scenario.robot);
     co.clock = &sim->clock();
     ServoEmulator* emu = emulator.get();
     co.wait_hook = [emu] { emu->service(); };

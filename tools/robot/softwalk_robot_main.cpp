@@ -18,6 +18,7 @@
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
 #include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/hal/mujoco_scenario.hpp"
 #include "softwalk/hal/safety_filter.hpp"
 #include "softwalk/kinematics.hpp"
 
@@ -146,11 +147,7 @@ int main(int argc, char** argv) {
   }
   hal::RobotHal& robot_hal = *filter;
 
-  hal::HalDescription desc;
-  desc.joint_names = model->jointNames();
-  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
-  desc.imu_frame = scenario.robot.imu_frame;
-  desc.control_period_s = scenario.timing.control_period_s;
+  const softwalk::hal::HalDescription desc = softwalk::hal::halDescription(*model, scenario);
   if (robot_hal.init(desc) != HalStatus::Ok) {
     return fail(std::string("HAL init: ") + robot_hal.lastError(), kExitUsage);
   }

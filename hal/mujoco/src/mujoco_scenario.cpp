@@ -61,6 +61,15 @@ MujocoHalOptions mujocoHalOptions(const Scenario& scenario, uint64_t seed) {
   return o;
 }
 
+HalDescription halDescription(const KinematicModel& model, const Scenario& scenario) {
+  HalDescription desc;
+  desc.joint_names = model.jointNames();
+  desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
+  desc.imu_frame = scenario.robot.imu_frame;
+  desc.control_period_s = scenario.timing.control_period_s;
+  return desc;
+}
+
 Eigen::Isometry3d baseOnGround(const KinematicModel& model, const RobotDescription& robot,
                                const Eigen::VectorXd& q) {
   KinematicData data(model);

@@ -17,6 +17,10 @@ namespace softwalk::hal {
 /// derives from `seed` (the gravel bed from seed + 1, so that any seed gives a valid bed).
 MujocoHalOptions mujocoHalOptions(const Scenario& scenario, uint64_t seed);
 
+/// What every softwalk program tells its HAL at init: the model's joints, the robot's F/T
+/// sensor frames (left, right) and IMU frame, the scenario's control period.
+HalDescription halDescription(const KinematicModel& model, const Scenario& scenario);
+
 /// The base pose that puts the lower sole at z = 0 in posture q with the feet centred on
 /// the world origin (MujocoHal::setInitialStateOnGround() then puts the contact points on
 /// the terrain under them).
