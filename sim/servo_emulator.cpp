@@ -165,6 +165,17 @@ void ServoEmulator::emit(int bus, const CanFrame& frame_in) {
     }
     if (f.kind == "duplicate") sendNow(bus, frame);
   }
+  // Random faults hit the cyclic frames (feedback, slow feedback, sensors): configuration
+  // is a retried handshake and heartbeats are slow, neither is what the noise is about.
+  uint8_t node = 0;
+  const can::FrameKind kind = can::classify(frame.id, node);
+  const bool cyclic = kind == can::FrameKind::Feedback || kind == can::FrameKind::SlowFeedback ||
+                      kind == can::FrameKind::SensorA || kind == can::FrameKind::SensorB ||
+                      kind == can::FrameKind::SensorC;
+  if (!cyclic) {
+    sendNow(bus, frame);
+    return;
+  }
   if (options_.noise.drop_probability > 0 && uniform() < options_.noise.drop_probability) {
     ++random_drops_;
     return;

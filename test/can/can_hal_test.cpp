@@ -205,8 +205,13 @@ struct Servos {
 
 class StepClock final : public Clock {
  public:
-  int64_t nowNs() const override { return now; }
-  int64_t now = 1'000'000'000;
+  int64_t nowNs() const override {
+    const int64_t t = now;
+    now += advance_per_call;  // a slow write(): time passes between the frames
+    return t;
+  }
+  mutable int64_t now = 1'000'000'000;
+  int64_t advance_per_call = 0;
 };
 
 BusMap testMap() {
@@ -425,6 +430,23 @@ TEST(CanHal, TheServosOwnStatesReachJointStatus) {
   rig.tick();
   rig.tick();
   EXPECT_EQ(rig.state.joint_status[2], JointStatus::Ok);
+}
+
+TEST(CanHal, FramesThatWouldLeaveLateAreDroppedNotDelayed) {
+  Rig rig;
+  rig.up();
+  rig.tick();
+  const int before0 = rig.servos.nodes[0].commands;
+  const int before2 = rig.servos.nodes[2].commands;
+  const int64_t dropped_before = rig.hal->busCounters()[1].tx_dropped;
+  // 2 ms pass at every clock reading: the deadline (one period, 5 ms) falls within write().
+  rig.clock.advance_per_call = 2'000'000;
+  EXPECT_EQ(rig.hal->write(rig.command, rig.applied), HalStatus::Ok);
+  rig.clock.advance_per_call = 0;
+  rig.servos.pump();
+  EXPECT_EQ(rig.servos.nodes[0].commands, before0 + 1) << "the first frames left in time";
+  EXPECT_EQ(rig.servos.nodes[2].commands, before2) << "the last one would have been late";
+  EXPECT_GT(rig.hal->busCounters()[1].tx_dropped, dropped_before);
 }
 
 TEST(CanHal, NonFiniteCommandIsNeverSent) {

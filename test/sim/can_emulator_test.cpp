@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <tuple>
 
 namespace softwalk::sim {
 namespace {
@@ -17,7 +18,7 @@ namespace {
 namespace can = hal::can;
 
 struct Stack {
-  Stack() {
+  explicit Stack(const CanLinkNoiseConfig& noise = {}, uint64_t seed = 0) {
     scenario = loadScenario(SOFTWALK_CONFIG_DIR "/scenarios/standing.yaml");
     model = std::make_unique<KinematicModel>(
         KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
@@ -37,6 +38,8 @@ struct Stack {
     ServoEmulatorOptions eo;
     eo.map = map;
     eo.robot = scenario.robot;
+    eo.noise = noise;
+    eo.seed = seed;
     emulator = std::make_unique<ServoEmulator>(*sim, eo);
     std::vector<can::FrameLink> host(map.buses.size()), device(map.buses.size());
     std::string error;
@@ -136,6 +139,34 @@ TEST(CanEmulator, DeactivateBroadcastsTheEStop) {
   ASSERT_EQ(s.host_hal->activate(), hal::HalStatus::Ok) << s.host_hal->lastError();
   s.tick();
   for (const can::JointCounters& c : s.host_hal->jointCounters()) EXPECT_EQ(c.servo_state, can::ServoState::Position);
+}
+
+TEST(CanEmulator, SeededRandomLinkFaultsAreSeenByTheHostAndReproducible) {
+  CanLinkNoiseConfig noise;
+  noise.drop_probability = 0.02;
+  noise.corrupt_probability = 0.01;
+  auto run = [&](uint64_t seed) {
+    Stack s(noise, seed);
+    for (int k = 0; k < 200; ++k) s.tick();
+    int64_t crc = 0, stale = 0;
+    for (const can::JointCounters& c : s.host_hal->jointCounters()) {
+      crc += c.bad_crc + c.bad_field;
+      stale += c.stale_events;
+    }
+    EXPECT_GT(s.emulator->randomDrops(), 0);
+    EXPECT_GT(s.emulator->randomCorruptions(), 0);
+    // Corrupted joint frames are caught by the CRC or the field checks (the rest were
+    // sensor frames, refused by their decoder).
+    EXPECT_GT(crc, 0);
+    EXPECT_LE(crc, s.emulator->randomCorruptions());
+    return std::make_tuple(s.emulator->randomDrops(), s.emulator->randomCorruptions(), crc, stale,
+                           s.state.joint_position);
+  };
+  const auto a = run(7);
+  const auto b = run(7);
+  const auto c = run(8);
+  EXPECT_EQ(a, b) << "the same seed gives the same faults and the same state";
+  EXPECT_NE(std::get<0>(a), std::get<0>(c));
 }
 
 }  // namespace

@@ -108,7 +108,8 @@ struct CanFaultConfig {
   std::string expect_safe_state;
 };
 
-/// Random link faults of the CAN emulator, per frame, seeded by --seed (all zero: off).
+/// Random link faults of the CAN emulator on each cyclic frame it sends (feedback, slow
+/// feedback, sensor frames), seeded by --seed (all zero: off).
 struct CanLinkNoiseConfig {
   double drop_probability = 0.0;
   double corrupt_probability = 0.0;

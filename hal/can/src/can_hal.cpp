@@ -165,9 +165,9 @@ void CanHal::drainAll() {
     }
 }
 
-bool CanHal::waitFor(const std::function<bool()>& done) {
+bool CanHal::waitFor(const std::function<bool()>& done, double timeout_s) {
   const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration<double>(options_.handshake_timeout_s);
+                        std::chrono::duration<double>(timeout_s > 0 ? timeout_s : options_.handshake_timeout_s);
   while (true) {
     receiveAll(clock_->nowNs());
     if (done()) return true;
@@ -297,35 +297,36 @@ HalStatus CanHal::configure() {
 HalStatus CanHal::activate() {
   if (lifecycle_ != LifecycleState::Inactive) return fail("activate: call configure() first");
   // "Hold the current position" first (PROTOCOL.md s3.1): the servos latch where they are.
+  // A lost answer is asked again (a few times): a hold repeated is still a hold.
   CanFrame f;
-  for (Joint& j : joints_) {
-    CyclicCommand c;
-    c.mode = CommandMode::Position;
-    c.hold_current_position = true;
-    c.counter = j.counter;
-    encodeCommand(j.node, c, f);
-    sendTo(j.bus, f, 0);
-    j.last_sent = j.counter;
-    j.counter = nextCounter(j.counter);
-    j.fresh = false;
-    j.have_sample = false;
-  }
-  for (size_t b = 0; b < links_.size(); ++b) {
-    encodeSync(sync_tick_, f);
-    sendTo(static_cast<int>(b), f, 0);
-  }
-  ++sync_tick_;
   lifecycle_ = LifecycleState::Active;
-  const bool all = waitFor([&] {
-    for (const Joint& j : joints_)
-      if (!j.have_sample) return false;
-    return true;
-  });
-  if (!all) {
-    lifecycle_ = LifecycleState::Inactive;
-    return fail("activate: not every servo answered the first command");
+  for (Joint& j : joints_) j.have_sample = false;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    for (Joint& j : joints_) {
+      CyclicCommand c;
+      c.mode = CommandMode::Position;
+      c.hold_current_position = true;
+      c.counter = j.counter;
+      encodeCommand(j.node, c, f);
+      sendTo(j.bus, f, 0);
+      j.last_sent = j.counter;
+      j.counter = nextCounter(j.counter);
+      j.fresh = false;
+    }
+    for (size_t b = 0; b < links_.size(); ++b) {
+      encodeSync(sync_tick_, f);
+      sendTo(static_cast<int>(b), f, 0);
+    }
+    ++sync_tick_;
+    const bool all = waitFor([&] {
+      for (const Joint& j : joints_)
+        if (!j.have_sample) return false;
+      return true;
+    }, options_.handshake_timeout_s / 3.0);
+    if (all) return HalStatus::Ok;
   }
-  return HalStatus::Ok;
+  lifecycle_ = LifecycleState::Inactive;
+  return fail("activate: not every servo answered the first command");
 }
 
 void CanHal::linkError(Joint& j, int64_t& counter) {

@@ -5,7 +5,7 @@
 //                useLinks()); per servo: Clear, its boot heartbeat (protocol version),
 //                then every configuration parameter written and acknowledged.
 //   activate()   "hold the current position" to every servo + SYNC; waits for the first
-//                feedback of every joint.
+//                feedback of every joint (asks again, twice, if one is lost).
 //   read()       drains every bus: cyclic and slow feedback, heartbeats, sensor frames,
 //                error frames. Marks stale joints, reports the servo's and the link's
 //                word in joint_status.
@@ -192,7 +192,9 @@ class CanHal final : public RobotHal {
   void receiveAll(int64_t now);
   void handleFrame(int bus, const CanFrame& frame, int64_t now);
   void linkError(Joint& j, int64_t& counter);
-  bool waitFor(const std::function<bool()>& done);
+  /// Receives and waits (wait_hook or poll) until done() or timeout_s (<= 0: the handshake
+  /// timeout) of wall time.
+  bool waitFor(const std::function<bool()>& done, double timeout_s = 0.0);
   bool configureServo(size_t j);
   bool request(size_t j, const ConfigRequest& req);
   void sendTo(int bus, const CanFrame& frame, int64_t deadline_ns);
