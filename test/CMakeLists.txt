@@ -86,7 +86,7 @@ if(SOFTWALK_BUILD_BENCHMARKS)
   file(GLOB SOFTWALK_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   add_executable(softwalk-bench ${SOFTWALK_BENCH_SOURCES})
   target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config softwalk_hal_mujoco
-    softwalk_sim softwalk_telemetry benchmark::benchmark softwalk_warnings)
+    softwalk_sim softwalk_telemetry softwalk_can_emulator benchmark::benchmark softwalk_warnings)
   target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
 endif()
 

@@ -41,6 +41,13 @@ RunnerConfig loadRunnerConfig(const std::string& path) {
   c.realtime.required = rt.getBool("required", false);
   rt.finish();
 
+  auto safety = root.optionalChild("safety");
+  c.safety.joint_stale_ticks = safety.getInt("joint_stale_ticks", 3, 1, 1000);
+  c.safety.state_stale_ticks = safety.getInt("state_stale_ticks", 3, 1, 1000);
+  c.safety.max_stamp_gap_periods = safety.getDouble("max_stamp_gap_periods", 3.0, 1.0, 1000.0);
+  c.safety.servo_fault_ticks = safety.getInt("servo_fault_ticks", 40, 1, 10000);
+  safety.finish();
+
   c.duration_s = root.getDouble("duration_s", 0.0, 0.0, 86400.0);
   auto stop = root.optionalChild("stop");
   c.hold_ticks = stop.getInt("hold_ticks", 200, 1, 100000);

@@ -33,11 +33,21 @@ struct RealtimeConfig {
   bool required = false;
 };
 
+/// The `safety:` mapping: the safety filter's freshness tolerances (its other limits come
+/// from the URDF; docs/safety.md). Defaults are the filter's.
+struct SafetyConfig {
+  int joint_stale_ticks = 3;
+  int state_stale_ticks = 3;
+  double max_stamp_gap_periods = 3.0;
+  int servo_fault_ticks = 40;
+};
+
 struct RunnerConfig {
   std::string path;           ///< the file it was loaded from
   Scenario scenario;          ///< robot, controller, walk and timing (scenario: key)
   HalConfig hal;
   RealtimeConfig realtime;
+  SafetyConfig safety;
   double duration_s = 0.0;    ///< 0: until SIGINT or SIGTERM
   int hold_ticks = 200;       ///< ticks of commanded safe state after a stop, before deactivate
   double progress_period_s = 5.0;  ///< a progress line on stderr this often, 0: none

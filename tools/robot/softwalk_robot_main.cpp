@@ -137,11 +137,16 @@ int main(int argc, char** argv) {
 
   // The controller talks to every backend through the safety filter.
   std::unique_ptr<hal::SafetyFilter> filter;
+  hal::SafetyFilterConfig safety;
+  safety.joint_stale_ticks = rc.safety.joint_stale_ticks;
+  safety.state_stale_ticks = rc.safety.state_stale_ticks;
+  safety.max_stamp_gap_periods = rc.safety.max_stamp_gap_periods;
+  safety.servo_fault_ticks = rc.safety.servo_fault_ticks;
   try {
     filter = std::make_unique<hal::SafetyFilter>(
         *backend, hal::SafetyLimits::fromJointLimits(model->jointLower(), model->jointUpper(),
                                                      model->jointVelocityLimit(), model->jointEffortLimit(),
-                                                     hal::SafetyFilterConfig{}));
+                                                     safety));
   } catch (const std::exception& e) {
     return fail(std::string("safety limits: ") + e.what(), kExitUsage);
   }
