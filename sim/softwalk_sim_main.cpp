@@ -607,9 +607,12 @@ int runEpisode(const softwalk::Scenario& scenario, const Options& opt,
 }
 
 /// --bridge URL: the simulator as the hardware of an LCM bridge process, for a host that
-/// runs the controller elsewhere (softwalk-robot with hal.kind lcm). The physics steps once
-/// per command, so the host's pacing sets the pace. Ends when the host deactivates after
-/// having been active, or after idle_s of wall time without a command.
+/// runs the controller elsewhere (softwalk-robot with hal.kind lcm). Like hardware, the
+/// simulated robot runs on its own clock: one physics period per control period of wall
+/// time, with the newest command, or the last one again when none came (the servos keep
+/// their setpoint); after a stall of this process it catches up, at most kMaxCatchUp
+/// periods at once. Ends when the host deactivates after having been active, or after
+/// idle_s of wall time without a command.
 int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   using softwalk::hal::LifecycleState;
   std::unique_ptr<softwalk::KinematicModel> model;
@@ -630,6 +633,8 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
     return fail(std::string("simulator: ") + sim_hal.lastError(), kExitFailed);
   softwalk::hal::LcmBridgeOptions bo;
   bo.lcm_url = opt.bridge_url;
+  bo.repeat_last_command = true;
+  bo.command_queue = 1;
   softwalk::hal::LcmBridge bridge(sim_hal, desc, bo);
   if (bridge.open() != HalStatus::Ok) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitUsage);
   if (bridge.fileno() < 0)
@@ -649,28 +654,36 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   double max_tilt = 0.0;
   uint64_t applied_before = 0;
   softwalk::hal::SimGroundTruth truth;
+  constexpr int kMaxCatchUp = 10;
   while (true) {
-    // service() is one bridge period (its watchdog counts them): run it when a message is
-    // there or the period is over, never in a spin (the timeout is rounded up).
+    // One service() per period at absolute deadlines: each is one period of the robot's
+    // time (and of the bridge watchdog's).
     const auto left = deadline - Steady::now();
     if (left > Steady::duration::zero()) {
       pollfd p{bridge.fileno(), POLLIN, 0};
       const auto ms = std::chrono::ceil<std::chrono::milliseconds>(left).count();
-      if (::poll(&p, 1, static_cast<int>(ms)) <= 0 && Steady::now() < deadline) continue;
+      ::poll(&p, 1, static_cast<int>(ms));
+      if (Steady::now() < deadline) continue;  // a message: LCM queues it for service()
     }
-    const int handled = bridge.service();
-    if (handled < 0) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);
+    int periods = 0;
+    while (Steady::now() >= deadline && periods < kMaxCatchUp) {
+      if (bridge.service() < 0) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);
+      deadline += period;
+      ++periods;
+    }
+    if (Steady::now() >= deadline) deadline = Steady::now() + period;  // too far behind: drop the rest
     const auto now = Steady::now();
-    if (handled > 0 || now >= deadline) deadline = now + period;
     if (bridge.counters().commands_applied != applied_before) {
       applied_before = bridge.counters().commands_applied;
       last_command = now;
+    }
+    if (sim_hal.lifecycleState() == LifecycleState::Active) {
+      was_active = true;
       sim_hal.groundTruth(truth);
       const double tilt = tiltDeg(truth.base_pose_world.linear());
       max_tilt = std::max(max_tilt, tilt);
       if (tilt > scenario.fall.max_tilt_deg || truth.com_pos_world.z() < scenario.fall.min_com_height_m) fell = true;
     }
-    if (sim_hal.lifecycleState() == LifecycleState::Active) was_active = true;
     if (was_active && sim_hal.lifecycleState() != LifecycleState::Active && ++after_done > 40) break;
     if (std::chrono::duration<double>(now - last_command).count() > idle_s) {
       if (!opt.quiet) std::fprintf(stderr, "softwalk-sim: bridge: no command for %.0f s, stopping\n", idle_s);
@@ -690,6 +703,7 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   summary.set("com_height_m", truth.com_pos_world.z());
   summary.setObject("lcm_bridge", {{"commands_applied", static_cast<double>(c.commands_applied)},
                                    {"commands_held", static_cast<double>(c.commands_held)},
+                                   {"commands_repeated", static_cast<double>(c.commands_repeated)},
                                    {"commands_rejected", static_cast<double>(c.rejected())},
                                    {"states_published", static_cast<double>(c.states_published)},
                                    {"watchdog_trips", static_cast<double>(c.watchdog_trips)}});

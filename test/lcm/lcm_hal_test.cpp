@@ -430,6 +430,32 @@ TEST(LcmBridge, WatchdogHoldsWhenCommandsStop) {
   for (JointStatus s : r.state.joint_status) EXPECT_EQ(s, JointStatus::Ok);
 }
 
+TEST(LcmBridge, OnItsOwnClockItRepeatsTheLastCommandEachPeriod) {
+  // A bridge that keeps time like hardware (softwalk-sim --bridge): a period without a new
+  // command steps the backend with the last one; the newest command wins a full queue.
+  Rig r;
+  LcmBridgeOptions bo = r.bridgeOptions();
+  bo.repeat_last_command = true;
+  bo.command_queue = 1;
+  bo.watchdog_periods = 5;
+  ASSERT_NO_FATAL_FAILURE(r.start(r.halOptions(), bo));
+  r.bridge->service();
+  EXPECT_EQ(r.backend.writes(), 0) << "nothing is repeated before the first command";
+  r.command.position[0] = 0.25;
+  ASSERT_NO_FATAL_FAILURE(r.tick());
+  const int64_t writes = r.backend.writes();
+  for (int k = 1; k <= 4; ++k) {
+    r.bridge->service();
+    EXPECT_EQ(r.backend.writes(), writes + k) << "one step per period";
+    EXPECT_EQ(r.backend.mode(), ServoMode::Position);
+  }
+  EXPECT_EQ(r.bridge->counters().commands_repeated, 4u);
+  // The watchdog still counts the periods without a command: the fifth holds.
+  r.bridge->service();
+  EXPECT_TRUE(r.bridge->watchdogHold());
+  EXPECT_EQ(r.backend.mode(), ServoMode::DampedHold);
+}
+
 TEST(LcmBridge, WatchdogHoldRaisesTheSafetyFiltersEvent) {
   Rig r;
   LcmBridgeOptions bo = r.bridgeOptions();

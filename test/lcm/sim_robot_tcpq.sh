@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # The deployment path end to end in two processes: softwalk-robot (the controller, real-time
 # paced, hal.kind lcm) and softwalk-sim --bridge (the simulated HRP-4 as the bridge's
-# hardware) over tcpq, inside a network namespace with only loopback. The robot stands on
-# gravel for 4 s with no safety event, every command applied, none refused; SIGINT during a
-# second run stops the runner in damped hold, which the bridge applies.
-# Standing, not walking: the bridge steps once per command while the runner's clock runs
-# on, so a stall of the bridge process on a shared machine (tens of ms) desynchronises a
-# walk; a standing robot does not care (docs/results.md, "Through the CAN and LCM HALs").
-# Usage: sim_robot_tcpq.sh SIM ROBOT CONFIG_DIR. Exit 77 (skip) without a namespace or relay.
+# hardware, on its own clock as hardware is) over tcpq, inside a network namespace with only
+# loopback. The robot stands on gravel for 4 s with no safety event and no command refused;
+# SIGINT during a second run stops the runner in damped hold, which the bridge applies.
+# With a fourth argument "walk" it runs the paper's gravel walk instead (21 s of real time,
+# not in CI: a stall of a process for more than the tolerances below, which a shared
+# virtual machine has now and then, fails it; docs/results.md).
+# Usage: sim_robot_tcpq.sh SIM ROBOT CONFIG_DIR [walk]. Exit 77 (skip) without a namespace
+# or relay.
 set -u
-sim="$1"; robot="$2"; config="$3"
+sim="$1"; robot="$2"; config="$3"; mode="${4:-stand}"
 port=7701
 url="tcpq://127.0.0.1:$port"
 jar=/usr/share/java/lcm.jar
@@ -40,7 +41,7 @@ run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
   # Freshness tolerances of 100 ms instead of 15: this test runs on shared virtual
   # machines that stall a process for tens of milliseconds now and then; a dedicated
   # control PC keeps the defaults.
-  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\", stale_ticks: 20}" \
+  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\", stale_ticks: 20, echo_lag_tolerance: 20}" \
     "realtime: {lock_memory: true, fifo_priority: 40, required: false}" "duration_s: $duration" \
     "safety: {joint_stale_ticks: 20, state_stale_ticks: 20, max_stamp_gap_periods: 20}" \
     "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
@@ -63,15 +64,19 @@ run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
   cat "$tmp/$name.robot.log" "$tmp/$name.bridge.log"
 }
 
-# standing.yaml on the gravel bed of paper_gravel.yaml, with its soft soles.
-sed -e 's/^name: paper_gravel/name: gravel_standing/' -e 's/^  kind: walk/  kind: stand/' \
-  -e 's|^robot: ../robots|robot: '"$config"'/robots|' "$config/scenarios/paper_gravel.yaml" |
-  grep -v -e '^walk:' -e '^  steps:' -e '^  step_length_m:' -e '^  step_width_m:' -e '^  ssp_s:' \
-    -e '^  dsp_s:' -e '^  first_foot:' -e '^  swing_height_m:' -e '^  stand_before_walk_s:' > "$tmp/gravel_standing.yaml"
-run walk "$tmp/gravel_standing.yaml" 4
-[[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: standing: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
-# (The runner exits 1 on any safety event but the stop it requests itself.)
-$py - "$tmp/walk.bridge.json" <<'PY' || exit 1
+if [[ $mode == walk ]]; then
+  run walk "$config/scenarios/paper_gravel.yaml" 21; seconds=21
+  grep -q "(walk finished)" "$tmp/walk.robot.log" || { echo "FAIL: the walk did not finish"; exit 1; }
+else
+  # paper_gravel.yaml standing: the gravel bed and the soft soles, no walk.
+  sed -e 's/^name: paper_gravel/name: gravel_standing/' -e 's/^  kind: walk/  kind: stand/' \
+    -e 's|^robot: ../robots|robot: '"$config"'/robots|' "$config/scenarios/paper_gravel.yaml" |
+    grep -v -e '^walk:' -e '^  steps:' -e '^  step_length_m:' -e '^  step_width_m:' -e '^  ssp_s:' \
+      -e '^  dsp_s:' -e '^  first_foot:' -e '^  swing_height_m:' -e '^  stand_before_walk_s:' > "$tmp/gravel_standing.yaml"
+  run walk "$tmp/gravel_standing.yaml" 4; seconds=4
+fi
+[[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: $mode: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
+$py - "$tmp/walk.bridge.json" "$seconds" <<'PY' || exit 1
 import json, sys
 s = json.load(open(sys.argv[1]))
 b = s["lcm_bridge"]
@@ -79,7 +84,11 @@ bad = []
 if s["fell"] or not s["host_came_and_went"]: bad.append("fell or no host")
 if s["max_tilt_deg"] > 5: bad.append("tilt %.1f deg" % s["max_tilt_deg"])
 if b["commands_rejected"] or b["watchdog_trips"]: bad.append("rejected %d, watchdog %d" % (b["commands_rejected"], b["watchdog_trips"]))
-if b["commands_applied"] < 4 * 200 * 0.95: bad.append("only %d commands" % b["commands_applied"])
+# The bridge runs on its own clock: it steps every period, with the newest command or the
+# last one again; most periods have a new one.
+periods = b["commands_applied"] + b["commands_repeated"]
+if periods < float(sys.argv[2]) * 200 * 0.9: bad.append("only %d periods stepped" % periods)
+if b["commands_applied"] < 0.7 * periods: bad.append("only %d of %d periods had a new command" % (b["commands_applied"], periods))
 if bad: print("FAIL: bridge:", "; ".join(bad)); print(json.dumps(s, indent=1)); sys.exit(1)
 print("ok: bridge applied %d commands, %.1f s simulated, max tilt %.2f deg" % (b["commands_applied"], s["sim_time_s"], s["max_tilt_deg"]))
 PY
@@ -88,4 +97,4 @@ run stop "$config/scenarios/standing.yaml" 0 3
 [[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: SIGINT stop: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
 grep -q "stopped by SIGINT" "$tmp/stop.robot.log" && grep -q "safe state damped_hold (applied damped_hold)" "$tmp/stop.robot.log" ||
   { echo "FAIL: SIGINT did not end in damped hold"; exit 1; }
-echo "ok: standing on gravel over $url in two processes; SIGINT stops in damped hold"
+echo "ok: $mode on gravel over $url in two processes; SIGINT stops in damped hold"

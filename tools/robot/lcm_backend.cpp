@@ -14,6 +14,7 @@ std::unique_ptr<hal::RobotHal> makeLcmHal(config::YamlReader& options, const Sce
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_'))
       options.fail("channel_prefix", "letters, digits and '_' only", "\"" + o.channel_prefix + "\"");
   o.stale_ticks = options.getInt("stale_ticks", 2, 1, 100);
+  o.echo_lag_tolerance = options.getInt("echo_lag_tolerance", 2, 0, 100);
   o.handshake_timeout_s = options.getDouble("handshake_timeout_s", 2.0, 0.01, 60.0);
   options.finish();
   return std::make_unique<hal::LcmHal>(std::move(o));

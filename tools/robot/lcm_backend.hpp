@@ -12,7 +12,7 @@
 namespace softwalk::robot {
 
 /// Reads the backend's keys: `url` (required, e.g. tcpq://127.0.0.1:7700), `channel_prefix`
-/// (SOFTWALK_HAL), `stale_ticks` (2), `handshake_timeout_s` (2).
+/// (SOFTWALK_HAL), `stale_ticks` (2), `echo_lag_tolerance` (2), `handshake_timeout_s` (2).
 std::unique_ptr<hal::RobotHal> makeLcmHal(config::YamlReader& options, const Scenario& scenario);
 
 }  // namespace softwalk::robot

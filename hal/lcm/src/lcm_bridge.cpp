@@ -209,6 +209,9 @@ int LcmBridge::service() {
       holdCommand();
       step(hold_);
       ++counters_.watchdog_hold_periods;
+    } else if (options_.repeat_last_command && !stepped && have_last_command_) {
+      step(command_);
+      ++counters_.commands_repeated;
     }
   } else {
     idle_periods_ = 0;
@@ -245,6 +248,7 @@ void LcmBridge::handle(const hal_command_t& c, bool& stepped) {
         command_.torque_ff[i] = c.torque_ff[k];
       }
       step(command_);
+      have_last_command_ = true;
       ++counters_.commands_applied;
       stepped = true;
       return;
@@ -256,6 +260,7 @@ void LcmBridge::handle(const hal_command_t& c, bool& stepped) {
         noteStatus(backend_.activate());
         have_applied_ = false;  // the backend holds where it is; no command applied yet
       }
+      have_last_command_ = false;
       watchdog_hold_ = false;
       idle_periods_ = 0;
       readAndPublish();
@@ -263,6 +268,7 @@ void LcmBridge::handle(const hal_command_t& c, bool& stepped) {
     case hal_command_t::REQUEST_DEACTIVATE:
       ++counters_.requests_handled;
       if (backend_.lifecycleState() == LifecycleState::Active) noteStatus(backend_.deactivate());
+      have_last_command_ = false;
       watchdog_hold_ = false;
       idle_periods_ = 0;
       readAndPublish();

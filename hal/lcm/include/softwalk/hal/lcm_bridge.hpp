@@ -65,10 +65,16 @@ struct LcmBridgeOptions {
   int max_messages_per_service = 16;
   /// Accepted commands waiting for service(); when full the oldest is dropped.
   int command_queue = 8;
+  /// false (lockstep): the backend steps once per command. true (a bridge on its own
+  /// clock, as hardware is): a service() that handled no command steps the backend with the
+  /// last command again, as servos keep tracking their last setpoint; the owner calls
+  /// service() once per period. Use with command_queue = 1 (the newest command wins).
+  bool repeat_last_command = false;
 };
 
 struct LcmBridgeCounters {
   uint64_t commands_applied = 0;      ///< joint commands written to the backend as sent
+  uint64_t commands_repeated = 0;     ///< periods stepped with the last command again (repeat_last_command)
   uint64_t commands_held = 0;         ///< joint commands replaced by the watchdog hold
   uint64_t commands_not_active = 0;   ///< joint commands arriving while the backend is not Active
   uint64_t requests_handled = 0;
@@ -176,6 +182,7 @@ class LcmBridge {
   bool have_applied_ = false;  ///< applied_ holds a command written since activation
   int idle_periods_ = 0;
   bool watchdog_hold_ = false;
+  bool have_last_command_ = false;  ///< command_ holds a joint command applied since the last activate
   bool announce_ = false;  ///< a host with another description or joint count was refused
   LcmBridgeCounters counters_;
 };
