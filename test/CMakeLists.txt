@@ -107,6 +107,8 @@ if(TARGET softwalk-robot)
     add_test(NAME robot.stop_on_SIG${sig} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/signal_stop.sh
       $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR} ${sig})
   endforeach()
+  add_test(NAME robot.telemetry_log COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/telemetry_log.sh
+    $<TARGET_FILE:softwalk-robot> $<TARGET_FILE:softwalk-log-export> ${SOFTWALK_SOURCE_CONFIG_DIR})
   add_test(NAME robot.realtime_required COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/realtime_required.sh
     $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
   set_tests_properties(robot.stop_on_SIGINT robot.stop_on_SIGTERM robot.realtime_required PROPERTIES

@@ -15,7 +15,9 @@ endif()
 add_executable(softwalk-robot softwalk_robot_main.cpp runner_config.cpp hal_factory.cpp
   mujoco_backend.cpp can_backend.cpp lcm_backend.cpp)
 target_include_directories(softwalk-robot PRIVATE ${PROJECT_SOURCE_DIR}/core/src/config)
-target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_hal_mujoco softwalk_hal_can softwalk_hal_lcm softwalk_sim
+target_compile_definitions(softwalk-robot PRIVATE
+  SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")
+target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_hal_mujoco softwalk_hal_can softwalk_hal_lcm softwalk_telemetry softwalk_sim
   softwalk_config softwalk_core yaml-cpp CLI11::CLI11 softwalk_warnings)
 
 include(GNUInstallDirs)

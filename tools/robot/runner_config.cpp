@@ -48,6 +48,13 @@ RunnerConfig loadRunnerConfig(const std::string& path) {
   c.safety.servo_fault_ticks = safety.getInt("servo_fault_ticks", 40, 1, 10000);
   safety.finish();
 
+  auto tel = root.optionalChild("telemetry");
+  c.telemetry.lcm_url = tel.getString("lcm_url", "");
+  if (!c.telemetry.lcm_url.empty() && c.telemetry.lcm_url.find("://") == std::string::npos)
+    tel.fail("lcm_url", "an LCM URL such as udpm://239.255.76.67:7667?ttl=0", "\"" + c.telemetry.lcm_url + "\"");
+  c.telemetry.log = tel.getString("log", "");
+  tel.finish();
+
   c.duration_s = root.getDouble("duration_s", 0.0, 0.0, 86400.0);
   auto stop = root.optionalChild("stop");
   c.hold_ticks = stop.getInt("hold_ticks", 200, 1, 100000);

@@ -42,12 +42,20 @@ struct SafetyConfig {
   int servo_fault_ticks = 40;
 };
 
+/// The `telemetry:` mapping: the same channels as softwalk-sim's log, handed to a publisher
+/// thread (the tick only copies into a ring).
+struct TelemetryConfig {
+  std::string lcm_url;  ///< live, e.g. udpm://239.255.76.67:7667?ttl=0; empty: none
+  std::string log;      ///< an LCM log file written by its own thread; empty: none
+};
+
 struct RunnerConfig {
   std::string path;           ///< the file it was loaded from
   Scenario scenario;          ///< robot, controller, walk and timing (scenario: key)
   HalConfig hal;
   RealtimeConfig realtime;
   SafetyConfig safety;
+  TelemetryConfig telemetry;
   double duration_s = 0.0;    ///< 0: until SIGINT or SIGTERM
   int hold_ticks = 200;       ///< ticks of commanded safe state after a stop, before deactivate
   double progress_period_s = 5.0;  ///< a progress line on stderr this often, 0: none

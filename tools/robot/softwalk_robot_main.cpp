@@ -21,11 +21,16 @@
 #include "softwalk/hal/mujoco_scenario.hpp"
 #include "softwalk/hal/safety_filter.hpp"
 #include "softwalk/kinematics.hpp"
+#include "telemetry_publisher.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <array>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -204,6 +209,45 @@ int main(int argc, char** argv) {
                max_ticks > 0 ? (std::to_string(max_ticks) + " ticks").c_str() : "until SIGINT or SIGTERM",
                rt_done.empty() ? "none" : rt_done.c_str() + 2);
 
+  // Telemetry: the tick copies into the publishers' rings; their threads encode and send
+  // (live) or write the log file (LCM's file provider), as softwalk-sim's channels.
+  softwalk::sim::TelemetryPublisher live, log_pub;
+  if (!rc.telemetry.lcm_url.empty() || !rc.telemetry.log.empty()) {
+    softwalk::sim::TelemetryLogMetadata meta;
+    meta.softwalk_version = SOFTWALK_VERSION;
+    meta.git_hash = SOFTWALK_GIT_HASH;
+    meta.scenario_name = scenario.name;
+    auto text = [](const std::string& path) {
+      std::ifstream in(path);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      return ss.str();
+    };
+    meta.config_text = "# " + config_path + "\n" + text(config_path) + "\n# " + scenario.path + "\n" +
+                       text(scenario.path) + "\n# robot\n" + text(scenario.robot_path);
+    meta.simulated = sim != nullptr;
+    meta.control_period_s = dt;
+    meta.sole = scenario.robot.sole;
+    meta.joint_names = model->jointNames();
+    try {
+      if (!rc.telemetry.lcm_url.empty()) {
+        softwalk::sim::TelemetryPublisherOptions o;
+        o.lcm_url = rc.telemetry.lcm_url;
+        live.start(meta, o);
+      }
+      if (!rc.telemetry.log.empty()) {
+        softwalk::sim::TelemetryPublisherOptions o;
+        o.lcm_url = "file://" + std::filesystem::absolute(rc.telemetry.log).string() + "?mode=w";
+        o.decimation.fill(1);
+        o.decimation[static_cast<size_t>(softwalk::sim::LogChannel::Metadata)] = 0;  // once, first
+        o.ring_capacity = 1024;
+        log_pub.start(meta, o);
+      }
+    } catch (const std::exception& e) {
+      return fail(rc.path + ": telemetry: " + e.what(), kExitUsage);
+    }
+  }
+
   if (robot::stopSignal() != 0) {
     std::fprintf(stderr, "softwalk-robot: stopped by %s before activation\n",
                  signalName(robot::stopSignal()));
@@ -234,8 +278,18 @@ int main(int argc, char** argv) {
       reason = StopReason::HalError;
       break;
     }
+    const auto t0 = std::chrono::steady_clock::now();
     controller.update(state, command);
+    const double update_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     const HalStatus w = robot_hal.write(command, applied);
+    if (live.running() || log_pub.running()) {
+      if (sim) sim->groundTruth(truth);  // on the robot: zeros, and metadata.simulated false
+      const softwalk::ControllerTelemetry& tel = controller.telemetry();
+      if (live.running())
+        live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, update_us);
+      if (log_pub.running())
+        log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, update_us);
+    }
     pacer.tickDone();
     ++k;
     if (w == HalStatus::Error) {
@@ -281,6 +335,14 @@ int main(int argc, char** argv) {
     if (r == HalStatus::Ok) {
       controller.update(state, command);
       r = robot_hal.write(command, applied);
+      if (r == HalStatus::Ok && (live.running() || log_pub.running())) {
+        // The stop is what a log of an incident is for: its ticks are recorded too.
+        if (sim) sim->groundTruth(truth);
+        const softwalk::ControllerTelemetry& tel = controller.telemetry();
+        if (live.running()) live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
+        if (log_pub.running())
+          log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
+      }
     }
     pacer.tickDone();
     if (r == HalStatus::Error) {
@@ -293,6 +355,13 @@ int main(int argc, char** argv) {
   bool fell = false;
   if (sim) sim->groundTruth(truth);
   const HalStatus deactivated = robot_hal.deactivate();
+  for (softwalk::sim::TelemetryPublisher* p : {&live, &log_pub}) {
+    if (!p->running()) continue;
+    p->stop();
+    std::fprintf(stderr, "softwalk-robot: telemetry %s: %lld ticks, %lld dropped\n",
+                 p == &live ? rc.telemetry.lcm_url.c_str() : rc.telemetry.log.c_str(),
+                 static_cast<long long>(p->queued()), static_cast<long long>(p->dropped()));
+  }
   if (deactivated != HalStatus::Ok && failure[0] == '\0') {
     std::snprintf(failure.data(), failure.size(), "HAL deactivate: %s", robot_hal.lastError());
   }
