@@ -145,6 +145,23 @@ int ServoEmulator::linkFaultFor(int bus, uint8_t node, bool to_host, int64_t now
   return -1;
 }
 
+void ServoEmulator::delay(int bus, const CanFrame& frame, bool to_host, int64_t release_step) {
+  delayed_.push_back({release_step, bus, to_host, frame});
+}
+
+bool ServoEmulator::queuedBehind(int bus, uint8_t node, bool to_host) const {
+  for (const Delayed& d : delayed_)
+    if (d.bus == bus && d.to_host == to_host && nodeOf(d.frame.id) == node) return true;
+  return false;
+}
+
+int64_t ServoEmulator::lastRelease(int bus, uint8_t node, bool to_host) const {
+  int64_t last = steps_;
+  for (const Delayed& d : delayed_)
+    if (d.bus == bus && d.to_host == to_host && nodeOf(d.frame.id) == node) last = std::max(last, d.release_step);
+  return last;
+}
+
 void ServoEmulator::sendNow(int bus, const CanFrame& frame) {
   if (links_[static_cast<size_t>(bus)].send(frame) == can::IoResult::Frame) ++frames_out_;
 }
@@ -160,10 +177,14 @@ void ServoEmulator::emit(int bus, const CanFrame& frame_in) {
     if (f.kind == "drop") return;
     if (f.kind == "corrupt_crc") frame.data[frame.dlc - 1] ^= 0x01;
     if (f.kind == "delay") {
-      delayed_.push_back({steps_ + f.delay_ticks, bus, true, frame});
+      delay(bus, frame, true, steps_ + f.delay_ticks);
       return;
     }
     if (f.kind == "duplicate") sendNow(bus, frame);
+  } else if (queuedBehind(bus, nodeOf(frame.id), true)) {
+    // A node's frames leave in order: nothing overtakes what a delay still holds back.
+    delay(bus, frame, true, lastRelease(bus, nodeOf(frame.id), true));
+    return;
   }
   // Random faults hit the cyclic frames (feedback, slow feedback, sensors): configuration
   // is a retried handshake and heartbeats are slow, neither is what the noise is about.
@@ -229,13 +250,16 @@ void ServoEmulator::handleConfig(Servo& s, const CanFrame& frame) {
     if (s.fault_persists) {
       resp.result = can::ConfigResult::Refused;
     } else {
-      if (latched(s.state)) s.state = ServoState::Ready;
-      s.fault_bits = 0;
-      s.fault_code = 0;
-      s.commands.reset();
-      s.echo = can::kCounterNone;
-      s.watchdog_armed = false;
-      s.pending = false;
+      if (latched(s.state)) {
+        // The re-arm (s3.7); in any other state a Clear is a no-op that answers ok.
+        s.state = ServoState::Ready;
+        s.fault_bits = 0;
+        s.fault_code = 0;
+        s.commands.reset();
+        s.echo = can::kCounterNone;
+        s.watchdog_armed = false;
+        s.pending = false;
+      }
       boot_heartbeat = true;
     }
   } else if (req.op == can::ConfigOp::Write && s.state == ServoState::Position) {
@@ -320,10 +344,13 @@ void ServoEmulator::receive(int bus, const CanFrame& frame_in) {
     if (f.kind == "drop") return;
     if (f.kind == "corrupt_crc") frame.data[frame.dlc - 1] ^= 0x01;
     if (f.kind == "delay") {
-      delayed_.push_back({steps_ + f.delay_ticks, bus, false, frame});
+      delay(bus, frame, false, steps_ + f.delay_ticks);
       return;
     }
     if (f.kind == "duplicate") copies = 2;
+  } else if (queuedBehind(bus, node, false)) {
+    delay(bus, frame, false, lastRelease(bus, node, false));
+    return;
   }
   for (int c = 0; c < copies; ++c) {
     if (kind == can::FrameKind::Command) handleCommand(s, frame);
@@ -416,6 +443,7 @@ void ServoEmulator::step() {
         const can::FrameKind kind = can::classify(d.frame.id, node);
         const int si = can::validNode(node) ? servo_at_[static_cast<size_t>(d.bus)][node] : -1;
         if (si >= 0 && kind == can::FrameKind::Command) handleCommand(servos_[static_cast<size_t>(si)], d.frame);
+        if (si >= 0 && kind == can::FrameKind::ConfigRequest) handleConfig(servos_[static_cast<size_t>(si)], d.frame);
       }
     } else {
       ++k;
@@ -439,7 +467,7 @@ void ServoEmulator::step() {
       s.pending = false;
     }
     if (tracking(s.state) && s.state != ServoState::Ready && s.watchdog_armed &&
-        now - s.last_command_ns > std::llround(s.watchdog_s * 1e9)) {
+        now - s.last_command_ns >= std::llround(s.watchdog_s * 1e9)) {
       s.state = ServoState::TimeoutHold;  // latched (s4.2)
       s.fault_bits |= can::fault_bit::kWatchdog;
       s.fault_code = can::fault_code::kWatchdogTimeout;

@@ -123,6 +123,10 @@ class ServoEmulator {
   void step();
   void applyFaultSchedule(int64_t now);
   void emit(int bus, const hal::can::CanFrame& frame);
+  /// Holds a frame back until release_step; the node's later frames queue behind it.
+  void delay(int bus, const hal::can::CanFrame& frame, bool to_host, int64_t release_step);
+  bool queuedBehind(int bus, uint8_t node, bool to_host) const;
+  int64_t lastRelease(int bus, uint8_t node, bool to_host) const;
   void sendNow(int bus, const hal::can::CanFrame& frame);
   void sendHeartbeat(Servo& s, int64_t now);
   void latchFault(Servo& s, uint8_t bit, uint16_t code);

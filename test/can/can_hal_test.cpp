@@ -97,6 +97,8 @@ struct Servos {
     bool duplicate = false;    ///< feedback twice
     bool corrupt = false;      ///< feedback with a bad CRC
     bool freeze_echo = false;  ///< keep echoing an old counter
+    bool late_first = false;   ///< before each feedback, a late one (the previous echo)
+    uint8_t previous_counter = kCounterNone;
     bool answer_config = true;
     ConfigResult result = ConfigResult::Ok;
   };
@@ -123,6 +125,11 @@ struct Servos {
         const FrameKind kind = classify(f.id, node);
         if (kind == FrameKind::Sync) {
           synced = true;
+          continue;
+        }
+        if (kind == FrameKind::EStop) {
+          for (Node& n : nodes)
+            if (n.bus == bus) n.state = ServoState::EStopHold;
           continue;
         }
         Node* n = find(bus, node);
@@ -152,7 +159,10 @@ struct Servos {
           ASSERT_EQ(decodeCommand(f, node, c), Status::Ok);
           n->last = c;
           ++n->commands;
-          if (!n->freeze_echo) n->last_counter = c.counter;
+          if (!n->freeze_echo) {
+            n->previous_counter = n->last_counter;
+            n->last_counter = c.counter;
+          }
           if (n->state == ServoState::Ready) n->state = ServoState::Position;
         }
       }
@@ -167,8 +177,15 @@ struct Servos {
       CyclicFeedback fb;
       fb.position_rad = n.q;
       fb.velocity_rad_s = 0.0;
-      fb.command_echo = n.last_counter;
       fb.state = n.state;
+      if (n.late_first && n.previous_counter != kCounterNone) {
+        fb.command_echo = n.previous_counter;  // a frame of the tick before, delayed
+        fb.position_rad = -1.0;                // stale content: must not be used
+        ASSERT_EQ(encodeFeedback(n.node, fb, f), Status::Ok);
+        send(n.bus, f);
+        fb.position_rad = n.q;
+      }
+      fb.command_echo = n.last_counter;
       ASSERT_EQ(encodeFeedback(n.node, fb, f), Status::Ok);
       if (n.corrupt) f.data[7] ^= 0x01;
       send(n.bus, f);
@@ -384,6 +401,46 @@ TEST(CanHal, OneBadFrameIsNoiseAStreamIsAFault) {
   EXPECT_FALSE(rig.state.joint_valid[2]);
 }
 
+TEST(CanHal, LinkErrorsLatchOnAnyWindowNotOnlyAlignedOnes) {
+  // 3 errors within 200 reads latch, wherever the 200 reads start; 3 spread wider do not.
+  {
+    Rig rig;
+    rig.up();
+    for (int k = 0; k < 196; ++k) rig.tick();  // the burst straddles read 200
+    rig.servos.nodes[2].corrupt = true;
+    for (int k = 0; k < 3; ++k) rig.tick();
+    rig.servos.nodes[2].corrupt = false;
+    rig.tick();
+    EXPECT_EQ(rig.hal->jointCounters()[2].bad_crc, 3);
+    EXPECT_EQ(rig.state.joint_status[2], JointStatus::LinkErrors);
+  }
+  {
+    Rig rig;
+    rig.up();
+    for (int burst = 0; burst < 3; ++burst) {
+      rig.servos.nodes[2].corrupt = true;
+      rig.tick();
+      rig.servos.nodes[2].corrupt = false;
+      for (int k = 0; k < 110; ++k) rig.tick();
+    }
+    EXPECT_EQ(rig.hal->jointCounters()[2].bad_crc, 3);
+    EXPECT_EQ(rig.state.joint_status[2], JointStatus::Ok) << "3 errors over 222 reads: noise";
+  }
+}
+
+TEST(CanHal, ALateFrameDoesNotCostTheFreshOne) {
+  Rig rig;
+  rig.up();
+  for (int k = 0; k < 3; ++k) rig.tick();
+  rig.servos.nodes[1].late_first = true;
+  rig.tick();
+  rig.tick();
+  EXPECT_TRUE(rig.state.joint_valid[1]);
+  EXPECT_NEAR(rig.state.joint_position[1], 0.1, 1e-6) << "the late frame's content is not used";
+  EXPECT_EQ(rig.hal->jointCounters()[1].duplicates, 0);
+  EXPECT_GE(rig.hal->jointCounters()[1].late, 1);
+}
+
 TEST(CanHal, DuplicateFeedbackIsCountedAndNotUsedTwice) {
   Rig rig;
   rig.up();
@@ -447,6 +504,28 @@ TEST(CanHal, FramesThatWouldLeaveLateAreDroppedNotDelayed) {
   EXPECT_EQ(rig.servos.nodes[0].commands, before0 + 1) << "the first frames left in time";
   EXPECT_EQ(rig.servos.nodes[2].commands, before2) << "the last one would have been late";
   EXPECT_GT(rig.hal->busCounters()[1].tx_dropped, dropped_before);
+  // The servo, rightly, still echoes the command before: the HAL's own drop is not the
+  // link's fault and the sample is good.
+  for (int k = 0; k < 3; ++k) rig.tick();
+  EXPECT_EQ(rig.hal->jointCounters()[2].late, 0);
+  EXPECT_TRUE(rig.state.joint_valid[2]);
+  EXPECT_EQ(rig.state.joint_status[2], JointStatus::Ok);
+}
+
+TEST(CanHal, ActivationRefusesLatchedServosUntilAClear) {
+  Rig rig;
+  rig.up();
+  rig.tick();
+  ASSERT_EQ(rig.hal->deactivate(), HalStatus::Ok);  // the e-stop: the servos latch
+  EXPECT_EQ(rig.hal->activate(), HalStatus::Error);
+  EXPECT_NE(std::string(rig.hal->lastError()).find("configure() (a Clear) first"), std::string::npos)
+      << rig.hal->lastError();
+  for (const JointCounters& c : rig.hal->jointCounters()) EXPECT_EQ(c.duplicates + c.late, 0);
+  ASSERT_EQ(rig.hal->configure(), HalStatus::Ok) << rig.hal->lastError();
+  ASSERT_EQ(rig.hal->activate(), HalStatus::Ok) << rig.hal->lastError();
+  rig.tick();
+  rig.tick();
+  EXPECT_TRUE(rig.state.joint_valid.all());
 }
 
 TEST(CanHal, NonFiniteCommandIsNeverSent) {

@@ -129,6 +129,7 @@ HalStatus CanHal::init(const HalDescription& desc) {
     node_joint_[static_cast<size_t>(joints_[j].bus)][joints_[j].node] = static_cast<int>(j);
   for (size_t s = 0; s < sensors_.size(); ++s)
     node_sensor_[static_cast<size_t>(sensors_[s].bus)][sensors_[s].node] = static_cast<int>(s);
+  for (Joint& j : joints_) j.error_ticks.assign(static_cast<size_t>(options_.link_error_limit), 0);
   bus_counters_.assign(map.buses.size(), BusCounters{});
   joint_counters_.assign(joints_.size(), JointCounters{});
   desc_ = desc;
@@ -182,16 +183,16 @@ bool CanHal::waitFor(const std::function<bool()>& done, double timeout_s) {
   }
 }
 
-void CanHal::sendTo(int bus, const CanFrame& frame, int64_t deadline_ns) {
+bool CanHal::sendTo(int bus, const CanFrame& frame, int64_t deadline_ns) {
   BusCounters& c = bus_counters_[static_cast<size_t>(bus)];
   if (deadline_ns > 0 && clock_->nowNs() > deadline_ns) {
     ++c.tx_dropped;  // late: dropped, not delayed (PROTOCOL.md s8)
-    return;
+    return false;
   }
   switch (links_[static_cast<size_t>(bus)].send(frame)) {
-    case IoResult::Frame: ++c.tx_frames; break;
-    case IoResult::Empty: ++c.tx_dropped; break;
-    default: ++c.tx_failed; break;
+    case IoResult::Frame: ++c.tx_frames; return true;
+    case IoResult::Empty: ++c.tx_dropped; return false;
+    default: ++c.tx_failed; return false;
   }
 }
 
@@ -286,6 +287,7 @@ HalStatus CanHal::configure() {
     jt.settings = keep;
     jt.bus = bus;
     jt.node = node;
+    jt.error_ticks.assign(static_cast<size_t>(options_.link_error_limit), 0);
     if (!configureServo(j)) return HalStatus::Error;
   }
   for (Sensor& s : sensors_) s.tracker.reset();
@@ -299,8 +301,13 @@ HalStatus CanHal::activate() {
   // "Hold the current position" first (PROTOCOL.md s3.1): the servos latch where they are.
   // A lost answer is asked again (a few times): a hold repeated is still a hold.
   CanFrame f;
+  drainAll();  // frames from before (the answers to deactivate()'s e-stop) are not answers
   lifecycle_ = LifecycleState::Active;
-  for (Joint& j : joints_) j.have_sample = false;
+  for (size_t k = 0; k < joints_.size(); ++k) {
+    joints_[k].have_sample = false;
+    joints_[k].ticks_since_fresh = 0;
+    joint_counters_[k].servo_state = ServoState::Off;
+  }
   for (int attempt = 0; attempt < 3; ++attempt) {
     for (Joint& j : joints_) {
       CyclicCommand c;
@@ -308,8 +315,7 @@ HalStatus CanHal::activate() {
       c.hold_current_position = true;
       c.counter = j.counter;
       encodeCommand(j.node, c, f);
-      sendTo(j.bus, f, 0);
-      j.last_sent = j.counter;
+      if (sendTo(j.bus, f, 0)) j.last_sent = j.counter;
       j.counter = nextCounter(j.counter);
       j.fresh = false;
     }
@@ -323,7 +329,19 @@ HalStatus CanHal::activate() {
         if (!j.have_sample) return false;
       return true;
     }, options_.handshake_timeout_s / 3.0);
-    if (all) return HalStatus::Ok;
+    for (Joint& j : joints_) j.fresh = false;
+    if (!all) continue;
+    // Answers from servos in a latched state (timeout or e-stop hold, fault, off) mean the
+    // hold command was not applied: they need a Clear, which configure() sends.
+    for (size_t k = 0; k < joints_.size(); ++k) {
+      const ServoState st = joint_counters_[k].servo_state;
+      if (st != ServoState::Position) {
+        lifecycle_ = LifecycleState::Inactive;
+        const char* jname = k < desc_.joint_names.size() ? desc_.joint_names[k].c_str() : "(uncommanded)";
+        return fail("activate: servo %.40s is in %.20s; configure() (a Clear) first", jname, toString(st));
+      }
+    }
+    return HalStatus::Ok;
   }
   lifecycle_ = LifecycleState::Inactive;
   return fail("activate: not every servo answered the first command");
@@ -331,11 +349,14 @@ HalStatus CanHal::activate() {
 
 void CanHal::linkError(Joint& j, int64_t& counter) {
   ++counter;
-  if (tick_ - j.window_start_tick >= options_.link_error_window_ticks) {
-    j.window_start_tick = tick_;
-    j.window_errors = 0;
-  }
-  if (++j.window_errors >= options_.link_error_limit) j.link_errors_latched = true;
+  // A sliding window: the last link_error_limit errors, latched when they all fall within
+  // link_error_window_ticks reads.
+  const int limit = options_.link_error_limit;
+  j.error_ticks[static_cast<size_t>(j.error_next)] = tick_;
+  j.error_next = (j.error_next + 1) % limit;
+  j.error_count = std::min(j.error_count + 1, limit);
+  const int oldest = j.error_ticks[static_cast<size_t>(j.error_count < limit ? 0 : j.error_next)];
+  if (j.error_count == limit && tick_ - oldest < options_.link_error_window_ticks) j.link_errors_latched = true;
 }
 
 void CanHal::handleFrame(int bus, const CanFrame& frame, int64_t now) {
@@ -360,11 +381,11 @@ void CanHal::handleFrame(int bus, const CanFrame& frame, int64_t now) {
         const Status st = decodeFeedback(frame, node, fb);
         if (st != Status::Ok) return statusError(st, j, c);
         ++c.feedback_frames;
-        if (++j.frames_this_read > 1) return linkError(j, c.duplicates);
-        c.servo_state = fb.state;
         const bool echo_ok = fb.command_echo == j.last_sent;
         const bool before_first = lifecycle_ != LifecycleState::Active && fb.command_echo == kCounterNone;
         if (!echo_ok && !latchedState(fb.state) && !before_first) return linkError(j, c.late);
+        if (j.fresh) return linkError(j, c.duplicates);  // a second fresh frame in one read
+        c.servo_state = fb.state;
         if (!fb.position_valid || !fb.velocity_valid) return;  // the servo says: no encoder
         j.position = fb.position_rad;
         j.velocity = fb.velocity_rad_s;
@@ -466,10 +487,7 @@ HalStatus CanHal::read(RobotState& state) {
       state.joint_valid.size() != n || state.joint_status.size() != static_cast<size_t>(n_) ||
       state.force_torque.size() != desc_.ft_sensor_frames.size())
     return fail("read: RobotState not sized with resize(num_joints, num_ft_sensors)");
-  for (Joint& j : joints_) {
-    j.fresh = false;
-    j.frames_this_read = 0;
-  }
+  for (Joint& j : joints_) j.fresh = false;
   for (Sensor& s : sensors_) {
     s.got[0] = s.got[1] = s.got[2] = false;
     s.got_quat = false;
@@ -494,13 +512,18 @@ HalStatus CanHal::read(RobotState& state) {
     state.joint_stamp_ns[i] = j.stamp_ns;
     state.joint_valid[i] = !stale;
 
+    // One status per joint, the one the safety filter must act on: a fault or power loss
+    // over the link's state over the servo's own hold over staleness.
     JointStatus st = stale ? JointStatus::Stale : JointStatus::Ok;
-    if (j.link_errors_latched) st = JointStatus::LinkErrors;
     if (active) {
       const ServoState ss = c.servo_state;
       if (ss == ServoState::TimeoutHold || ss == ServoState::EStopHold ||
           (c.fault_bits & kHoldBits) != 0)
         st = JointStatus::ServoHold;
+    }
+    if (j.link_errors_latched) st = JointStatus::LinkErrors;
+    if (active) {
+      const ServoState ss = c.servo_state;
       if (bus_counters_[static_cast<size_t>(j.bus)].bus_off) st = JointStatus::BusOff;
       if (ss == ServoState::Fault || (c.fault_bits & ~kHoldBits) != 0) st = JointStatus::ServoFault;
       if (ss == ServoState::Off && !j.commanded_off) st = JointStatus::ServoOff;
@@ -573,8 +596,9 @@ HalStatus CanHal::write(const JointCommand& desired, JointCommand& applied) {
       continue;
     }
     if (st == Status::Saturated) ++joint_counters_[k].saturated_commands;
-    sendTo(j.bus, f, deadline);
-    j.last_sent = j.counter;
+    // The counter advances either way (the servo sees a gap); the expected echo only when
+    // the frame went out.
+    if (sendTo(j.bus, f, deadline)) j.last_sent = j.counter;
     j.counter = nextCounter(j.counter);
     j.commanded_off = mode == CommandMode::Off;
     if (i < n_) {

@@ -18,11 +18,13 @@
 //     the counter of the command sent in the last write(), or the servo reports a latched
 //     state (timeout hold, e-stop hold, fault, off), in which the echo is frozen by design
 //     but the sample is new. An older echo is a late frame: counted, not used. A second
-//     feedback frame of a joint in one read() is a duplicate: counted, not used.
+//     fresh feedback frame of a joint in one read() is a duplicate: counted, not used. A
+//     command the HAL itself could not send (deadline, full buffer) does not move the
+//     expected echo.
 //   - A joint with no fresh feedback for stale_ticks reads is invalid (Stale).
-//   - CRC failures, bad lengths/IDs/fields, duplicates, late frames and counter gaps are
-//     link errors. link_error_limit of them within link_error_window_ticks latch the
-//     joint's LinkErrors status (one bad frame is noise; a stream of them is a fault).
+//   - CRC failures, bad lengths/IDs/fields, duplicates and late frames are link errors.
+//     link_error_limit of them within any link_error_window_ticks reads latch the joint's
+//     LinkErrors status (one bad frame is noise; a stream of them is a fault).
 //   - A bus-off error frame latches BusOff for every joint of that bus.
 //   - Servo state timeout hold / e-stop hold (while Active) -> ServoHold; fault, or
 //     fault bits other than watchdog / e-stop -> ServoFault; off while not commanded off
@@ -151,12 +153,12 @@ class CanHal final : public RobotHal {
     uint8_t last_sent = kCounterNone;
     bool commanded_off = false;
     bool fresh = false;             ///< a fresh feedback frame in this read()
-    int frames_this_read = 0;
     int ticks_since_fresh = 0;
     CounterTracker slow_tracker;
     bool link_errors_latched = false;
-    int window_start_tick = 0;
-    int window_errors = 0;
+    std::vector<int> error_ticks;  ///< ring of the last link_error_limit error ticks (init())
+    int error_next = 0;
+    int error_count = 0;
     double position = 0.0;
     double velocity = 0.0;
     double torque = 0.0;
@@ -197,7 +199,8 @@ class CanHal final : public RobotHal {
   bool waitFor(const std::function<bool()>& done, double timeout_s = 0.0);
   bool configureServo(size_t j);
   bool request(size_t j, const ConfigRequest& req);
-  void sendTo(int bus, const CanFrame& frame, int64_t deadline_ns);
+  /// True when the frame went out (not dropped past the deadline or on a full buffer).
+  bool sendTo(int bus, const CanFrame& frame, int64_t deadline_ns);
   int jointAt(int bus, uint8_t node) const;
   int sensorAt(int bus, uint8_t node) const;
 
