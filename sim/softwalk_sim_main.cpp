@@ -27,7 +27,6 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
-#include <poll.h>
 
 #include <unistd.h>
 
@@ -40,6 +39,7 @@
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -658,13 +658,9 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   while (true) {
     // One service() per period at absolute deadlines: each is one period of the robot's
     // time (and of the bridge watchdog's).
-    const auto left = deadline - Steady::now();
-    if (left > Steady::duration::zero()) {
-      pollfd p{bridge.fileno(), POLLIN, 0};
-      const auto ms = std::chrono::ceil<std::chrono::milliseconds>(left).count();
-      ::poll(&p, 1, static_cast<int>(ms));
-      if (Steady::now() < deadline) continue;  // a message: LCM queues it for service()
-    }
+    // Messages wait in the socket until the period's service(): sleep, do not poll (a
+    // readable descriptor would make poll() return at once and the loop spin).
+    std::this_thread::sleep_until(deadline);
     int periods = 0;
     while (Steady::now() >= deadline && periods < kMaxCatchUp) {
       if (bridge.service() < 0) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);

@@ -327,7 +327,7 @@ TEST(LcmHal, StaleAfterStaleTicksReadsWithoutState) {
     ASSERT_EQ(r.hal->write(r.command, r.applied), HalStatus::Ok);
     ASSERT_EQ(r.hal->read(r.state), HalStatus::Ok);
     EXPECT_FALSE(r.state.joint_valid.any()) << k;
-    for (JointStatus s : r.state.joint_status) EXPECT_EQ(s, JointStatus::Stale);
+    for (JointStatus s : r.state.joint_status) EXPECT_EQ(s, JointStatus::LinkErrors);
     EXPECT_FALSE(r.state.force_torque[0].valid);
     EXPECT_FALSE(r.state.force_torque[1].valid);
     EXPECT_FALSE(r.state.imu.valid);
@@ -376,10 +376,20 @@ TEST(LcmHal, SafetyFilterAroundItSeesTheStaleState) {
   }
   EXPECT_EQ(filter.level(), SafeLevel::DampedHold);
   const SafetyEventKind first = filter.status().first_event.kind;
-  EXPECT_TRUE(first == SafetyEventKind::JointStale || first == SafetyEventKind::StateStale)
+  EXPECT_TRUE(first == SafetyEventKind::LinkErrors || first == SafetyEventKind::JointStale ||
+              first == SafetyEventKind::StateStale)
       << toString(first);
+  EXPECT_GT(filter.status().event_counts[static_cast<size_t>(SafetyEventKind::LinkErrors)], 0);
   EXPECT_GT(filter.status().event_counts[static_cast<size_t>(SafetyEventKind::StateStale)], 0);
   EXPECT_GT(filter.status().event_counts[static_cast<size_t>(SafetyEventKind::JointStale)], 0);
+  // A long silence (a stalled or dead bridge) is the link's: the hold stays, the servos
+  // are never switched off for it (servo_fault_ticks is long past).
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_NE(filter.write(r.command, r.applied), HalStatus::Error);
+    ASSERT_EQ(filter.read(r.state), HalStatus::Ok);
+  }
+  EXPECT_NE(filter.level(), SafeLevel::ServoOff) << toString(filter.status().last_event.kind);
+  EXPECT_EQ(filter.status().event_counts[static_cast<size_t>(SafetyEventKind::ServoFault)], 0);
 }
 
 TEST(LcmBridge, WatchdogHoldsWhenCommandsStop) {

@@ -97,4 +97,22 @@ run stop "$config/scenarios/standing.yaml" 0 3
 [[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: SIGINT stop: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
 grep -q "stopped by SIGINT" "$tmp/stop.robot.log" && grep -q "safe state damped_hold (applied damped_hold)" "$tmp/stop.robot.log" ||
   { echo "FAIL: SIGINT did not end in damped hold"; exit 1; }
-echo "ok: $mode on gravel over $url in two processes; SIGINT stops in damped hold"
+# The bridge dies mid-run (SIGKILL): the runner sees the silence as the link's failure,
+# holds (damped hold, never servos off however long it lasts) and exits 1 naming it.
+printf '%s\n' "scenario: $config/scenarios/standing.yaml" \
+  "hal: {kind: lcm, url: \"$url\", stale_ticks: 20, echo_lag_tolerance: 20}" "duration_s: 3" \
+  "safety: {joint_stale_ticks: 20, state_stale_ticks: 20, max_stamp_gap_periods: 20}" \
+  "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/dies.yaml"
+"$sim" --scenario "$config/scenarios/standing.yaml" --bridge "$url" --quiet >"$tmp/dies.bridge.log" 2>&1 &
+bridge=$!
+sleep 0.5
+timeout 60 "$robot" --config "$tmp/dies.yaml" >"$tmp/dies.robot.log" 2>&1 &
+host=$!
+sleep 1.5; kill -9 "$bridge"; wait "$bridge" 2>/dev/null
+wait "$host"; host_rc=$?
+cat "$tmp/dies.robot.log"
+[[ $host_rc -eq 1 ]] || { echo "FAIL: bridge killed: runner exit $host_rc, expected 1"; exit 1; }
+grep -qE "FAILED: safety filter tripped: first event (link_errors|joint_stale|state_stale)" "$tmp/dies.robot.log" ||
+  { echo "FAIL: the runner did not name the link"; exit 1; }
+grep -q "servo_off" "$tmp/dies.robot.log" && { echo "FAIL: servos switched off for a dead link"; exit 1; }
+echo "ok: $mode on gravel over $url in two processes; SIGINT stops in damped hold; a dead bridge is held"

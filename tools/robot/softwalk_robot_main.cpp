@@ -186,31 +186,10 @@ int main(int argc, char** argv) {
   softwalk::hal::SimGroundTruth truth;
   std::array<char, 256> failure{};  // the first failure, formatted without allocation
 
-  // Real-time setup: each step on request, after the allocations of init.
-  int exit_code = kExitStopped;
-  std::string rt_done;
-  if (rc.realtime.lock_memory) {
-    const robot::RtResult r = robot::lockMemory();
-    if (!realtimeStep(r, "lock_memory", rc, exit_code)) return exit_code;
-    if (r) rt_done += ", memory locked";
-  }
-  if (rc.realtime.fifo_priority > 0) {
-    const robot::RtResult r = robot::setFifoPriority(rc.realtime.fifo_priority);
-    if (!realtimeStep(r, "fifo_priority", rc, exit_code)) return exit_code;
-    if (r) rt_done += ", SCHED_FIFO priority " + std::to_string(rc.realtime.fifo_priority);
-  }
-  if (rc.realtime.cpu >= 0) {
-    const robot::RtResult r = robot::setCpuAffinity(rc.realtime.cpu);
-    if (!realtimeStep(r, "cpu", rc, exit_code)) return exit_code;
-    if (r) rt_done += ", pinned to CPU " + std::to_string(rc.realtime.cpu);
-  }
-  std::fprintf(stderr, "softwalk-robot: %s on %s at %.0f Hz, %s; real time: %s\n", scenario.name.c_str(),
-               backend->name(), 1.0 / dt,
-               max_ticks > 0 ? (std::to_string(max_ticks) + " ticks").c_str() : "until SIGINT or SIGTERM",
-               rt_done.empty() ? "none" : rt_done.c_str() + 2);
-
   // Telemetry: the tick copies into the publishers' rings; their threads encode and send
-  // (live) or write the log file (LCM's file provider), as softwalk-sim's channels.
+  // (live) or write the log file (LCM's file provider), as softwalk-sim's channels. Started
+  // before the real-time setup, which applies to the control thread only: the writers keep
+  // the normal scheduler and every CPU, and never compete with the loop at its priority.
   softwalk::sim::TelemetryPublisher live, log_pub;
   if (!rc.telemetry.lcm_url.empty() || !rc.telemetry.log.empty()) {
     softwalk::sim::TelemetryLogMetadata meta;
@@ -248,6 +227,29 @@ int main(int argc, char** argv) {
     }
   }
 
+  // Real-time setup: each step on request, after the allocations of init.
+  int exit_code = kExitStopped;
+  std::string rt_done;
+  if (rc.realtime.lock_memory) {
+    const robot::RtResult r = robot::lockMemory();
+    if (!realtimeStep(r, "lock_memory", rc, exit_code)) return exit_code;
+    if (r) rt_done += ", memory locked";
+  }
+  if (rc.realtime.fifo_priority > 0) {
+    const robot::RtResult r = robot::setFifoPriority(rc.realtime.fifo_priority);
+    if (!realtimeStep(r, "fifo_priority", rc, exit_code)) return exit_code;
+    if (r) rt_done += ", SCHED_FIFO priority " + std::to_string(rc.realtime.fifo_priority);
+  }
+  if (rc.realtime.cpu >= 0) {
+    const robot::RtResult r = robot::setCpuAffinity(rc.realtime.cpu);
+    if (!realtimeStep(r, "cpu", rc, exit_code)) return exit_code;
+    if (r) rt_done += ", pinned to CPU " + std::to_string(rc.realtime.cpu);
+  }
+  std::fprintf(stderr, "softwalk-robot: %s on %s at %.0f Hz, %s; real time: %s\n", scenario.name.c_str(),
+               backend->name(), 1.0 / dt,
+               max_ticks > 0 ? (std::to_string(max_ticks) + " ticks").c_str() : "until SIGINT or SIGTERM",
+               rt_done.empty() ? "none" : rt_done.c_str() + 2);
+
   if (robot::stopSignal() != 0) {
     std::fprintf(stderr, "softwalk-robot: stopped by %s before activation\n",
                  signalName(robot::stopSignal()));
@@ -272,7 +274,13 @@ int main(int argc, char** argv) {
       break;
     }
     pacer.waitForRelease();
-    if (robot_hal.read(state) != HalStatus::Ok) {
+    const HalStatus rs = robot_hal.read(state);
+    if (rs == HalStatus::Deactivate) {  // the backend asks to stop: not a failure
+      pacer.tickDone();
+      reason = StopReason::BackendDeactivate;
+      break;
+    }
+    if (rs != HalStatus::Ok) {
       pacer.tickDone();
       std::snprintf(failure.data(), failure.size(), "HAL read: %s", robot_hal.lastError());
       reason = StopReason::HalError;
@@ -331,18 +339,18 @@ int main(int argc, char** argv) {
   int held = 0;
   for (; held < rc.hold_ticks; ++held) {
     pacer.waitForRelease();
-    HalStatus r = robot_hal.read(state);
-    if (r == HalStatus::Ok) {
-      controller.update(state, command);
-      r = robot_hal.write(command, applied);
-      if (r == HalStatus::Ok && (live.running() || log_pub.running())) {
-        // The stop is what a log of an incident is for: its ticks are recorded too.
-        if (sim) sim->groundTruth(truth);
-        const softwalk::ControllerTelemetry& tel = controller.telemetry();
-        if (live.running()) live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
-        if (log_pub.running())
-          log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
-      }
+    // The safe command goes out every hold tick whatever read() said: the filter's write()
+    // needs no good read, and a backend that failed once may still take the hold.
+    const HalStatus rs = robot_hal.read(state);
+    if (rs == HalStatus::Ok) controller.update(state, command);
+    HalStatus r = robot_hal.write(command, applied);
+    if (rs == HalStatus::Ok && r == HalStatus::Ok && (live.running() || log_pub.running())) {
+      // The stop is what a log of an incident is for: its ticks are recorded too.
+      if (sim) sim->groundTruth(truth);
+      const softwalk::ControllerTelemetry& tel = controller.telemetry();
+      if (live.running()) live.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
+      if (log_pub.running())
+        log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
     }
     pacer.tickDone();
     if (r == HalStatus::Error) {
@@ -362,8 +370,9 @@ int main(int argc, char** argv) {
                  p == &live ? rc.telemetry.lcm_url.c_str() : rc.telemetry.log.c_str(),
                  static_cast<long long>(p->queued()), static_cast<long long>(p->dropped()));
   }
-  if (deactivated != HalStatus::Ok && failure[0] == '\0') {
-    std::snprintf(failure.data(), failure.size(), "HAL deactivate: %s", robot_hal.lastError());
+  std::array<char, 256> deactivate_error{};  // reported after the cause it may follow from
+  if (deactivated != HalStatus::Ok) {
+    std::snprintf(deactivate_error.data(), deactivate_error.size(), "HAL deactivate: %s", robot_hal.lastError());
   }
 
   // ---- report ---------------------------------------------------------------------------
@@ -409,6 +418,13 @@ int main(int argc, char** argv) {
                hal::toString(applied.mode),
                static_cast<long long>(status.event_count), softwalk::toString(controller.state()),
                controller.telemetry().steps_completed, controller.telemetry().walk_finished ? " (walk finished)" : "");
+  if (deactivate_error[0] != '\0') {
+    if (failure[0] == '\0') {
+      failure = deactivate_error;
+    } else {
+      std::fprintf(stderr, "softwalk-robot: also: %s\n", deactivate_error.data());
+    }
+  }
   if (failure[0] != '\0') return fail(std::string("FAILED: ") + failure.data(), kExitFailed);
   return kExitStopped;
 }

@@ -161,7 +161,12 @@ HalStatus LcmHal::configure() {
 
 HalStatus LcmHal::activate() {
   if (lifecycle_ != LifecycleState::Inactive) return fail("activate: call configure() first");
-  if (!handshake(hal_command_t::REQUEST_ACTIVATE, "activate")) return HalStatus::Error;
+  if (!handshake(hal_command_t::REQUEST_ACTIVATE, "activate")) {
+    // The bridge may have activated and only its answer been lost: ask it, best effort, to
+    // leave the servos in its safe state rather than energised with nobody commanding.
+    publishCommand(hal_command_t::REQUEST_DEACTIVATE, hal_command_t::MODE_DAMPED_HOLD, clock_->nowNs());
+    return HalStatus::Error;
+  }
   if (bridgeLifecycle() != LifecycleState::Active) {
     latest_.last_error[sizeof latest_.last_error - 1] = 0;
     error_.set("activate: the bridge's backend did not activate (%s): %.100s",
@@ -335,7 +340,10 @@ void LcmHal::fillState(RobotState& state, bool stale) const {
     JointStatus status = static_cast<JointStatus>(m.joint_status[k]);
     if (latest_late_ && status == JointStatus::Ok) status = JointStatus::LinkErrors;
     state.joint_valid[i] = !stale && m.joint_valid[k] != 0;
-    state.joint_status[k] = stale ? JointStatus::Stale : status;
+    // No state at all is the link's failure (transport or bridge), every joint at once, not
+    // a servo's: LinkErrors, so that the safety filter holds and does not presume the
+    // servos dead and switch them off after servo_fault_ticks.
+    state.joint_status[k] = stale ? JointStatus::LinkErrors : status;
   }
   for (int s = 0; s < n_ft_; ++s) {
     ForceTorqueSample& ft = state.force_torque[static_cast<size_t>(s)];
@@ -375,6 +383,7 @@ HalStatus LcmHal::read(RobotState& state) {
     publishCommand(hal_command_t::REQUEST_STATE, hal_command_t::MODE_DAMPED_HOLD, clock_->nowNs());
 
   bool stale = false;
+  const bool new_state = fresh_;
   if (fresh_) {
     fresh_ = false;
     reads_without_state_ = 0;
@@ -385,13 +394,15 @@ HalStatus LcmHal::read(RobotState& state) {
   }
   fillState(state, stale);
 
-  if (latest_.backend_status == hal_state_t::STATUS_ERROR) {
+  // The bridge's word comes once, with the state that carries it: a caller that stops on
+  // it can still read (and command the safe state) afterwards.
+  if (new_state && latest_.backend_status == hal_state_t::STATUS_ERROR) {
     latest_.last_error[sizeof latest_.last_error - 1] = 0;
     error_.set("bridge: %.150s", reinterpret_cast<const char*>(latest_.last_error));
     return HalStatus::Error;
   }
-  if (latest_.backend_status == hal_state_t::STATUS_DEACTIVATE) return HalStatus::Deactivate;
-  if (lifecycle_ == LifecycleState::Active && bridgeLifecycle() != LifecycleState::Active) {
+  if (new_state && latest_.backend_status == hal_state_t::STATUS_DEACTIVATE) return HalStatus::Deactivate;
+  if (new_state && lifecycle_ == LifecycleState::Active && bridgeLifecycle() != LifecycleState::Active) {
     // Nobody applies our commands any more (the backend dropped out on its own).
     error_.set("bridge: its backend is %s, no longer active", toString(bridgeLifecycle()));
     return HalStatus::Error;

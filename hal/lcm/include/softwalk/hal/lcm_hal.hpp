@@ -18,14 +18,15 @@
 //
 // Stale detection: a read() that finds no new accepted state repeats the last one (same
 // stamps); after stale_ticks such reads in a row every joint is reported joint_valid false
-// with JointStatus::Stale and the F/T and IMU samples invalid, and the stamp does not advance,
+// with JointStatus::LinkErrors (the link's failure, not the servos') and the F/T and IMU
+// samples invalid, and the stamp does not advance,
 // so that the SafetyFilter around this HAL sees the state stale. A state whose echo lags the
 // last command sent by more than echo_lag_tolerance is counted late and its joints are
 // reported JointStatus::LinkErrors (the values are still the bridge's).
 //
-// read() returns the bridge's word: Error when its backend failed (lastError() has its
-// text) or, while this HAL is Active, is no longer Active; Deactivate when the backend asks
-// to stop. write() returns as `applied` the command as sent: the bridge's limits are known
+// read() returns the bridge's word, once, on the read that brings the state carrying it:
+// Error when its backend failed (lastError() has its text) or, while this HAL is Active, is
+// no longer Active; Deactivate when the backend asks to stop. write() returns as `applied` the command as sent: the bridge's limits are known
 // only when its state comes back (bridgeApplied(), one round trip later).
 //
 // Real time: read() and write() do not block (the LCM fd is polled with a zero timeout, at
