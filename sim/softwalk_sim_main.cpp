@@ -27,6 +27,8 @@
 #include <CLI/CLI.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include <poll.h>
+
 
 #include <unistd.h>
 
@@ -658,9 +660,17 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   while (true) {
     // One service() per period at absolute deadlines: each is one period of the robot's
     // time (and of the bridge watchdog's).
-    // Messages wait in the socket until the period's service(): sleep, do not poll (a
-    // readable descriptor would make poll() return at once and the loop spin).
-    std::this_thread::sleep_until(deadline);
+    // Wake when a message comes, take it in (receive(): queued, not applied), sleep on;
+    // apply at the period's deadline (service()). Leaving the descriptor unread until the
+    // deadline lost most commands over tcpq, and polling it unread would spin.
+    const auto left = deadline - Steady::now();
+    if (left > Steady::duration::zero()) {
+      pollfd p{bridge.fileno(), POLLIN, 0};
+      const auto ms = std::chrono::ceil<std::chrono::milliseconds>(left).count();
+      if (::poll(&p, 1, static_cast<int>(ms)) > 0 && bridge.receive() < 0)
+        return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);
+      if (Steady::now() < deadline) continue;
+    }
     int periods = 0;
     while (Steady::now() >= deadline && periods < kMaxCatchUp) {
       if (bridge.service() < 0) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitFailed);

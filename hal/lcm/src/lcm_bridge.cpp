@@ -170,10 +170,16 @@ void LcmBridge::onCommandMessage(const void* data, uint32_t size) {
 
 // ---- service -----------------------------------------------------------------------------
 
-int LcmBridge::service() {
+int LcmBridge::receive() {
   if (!open_) return -1;
   bool limit_hit = false;
   lcm_wire::pump(lcm_->getUnderlyingLCM(), options_.max_messages_per_service, limit_hit, tuned_fd_, tuned_tcp_);
+  return queue_count_;
+}
+
+int LcmBridge::service() {
+  if (!open_) return -1;
+  receive();
 
   int handled = 0;
   bool got_command = false;

@@ -116,6 +116,11 @@ class LcmBridge {
   /// One bridge period (see above). Returns the number of accepted messages handled, or -1
   /// before open().
   int service();
+  /// Takes what has arrived into the command queue (validated, newest kept when full)
+  /// without applying anything: for an owner on its own clock that wakes when a message
+  /// comes and applies it at the period's deadline with service(). Returns the queue length,
+  /// or -1 before open().
+  int receive();
   /// Reads the backend (if configured) and publishes its state with the current echo,
   /// without a command: e.g. to announce the state after the owner configured the backend.
   HalStatus publishState();
