@@ -81,6 +81,7 @@ struct Options {
   std::string hal = "mujoco";
   int fault = -1;
   std::string bridge_url;
+  int bridge_watchdog_periods = 10;
 };
 
 std::string fileText(const std::string& path) {
@@ -637,6 +638,7 @@ int runBridge(const softwalk::Scenario& scenario, const Options& opt) {
   bo.lcm_url = opt.bridge_url;
   bo.repeat_last_command = true;
   bo.command_queue = 1;
+  bo.watchdog_periods = opt.bridge_watchdog_periods;
   softwalk::hal::LcmBridge bridge(sim_hal, desc, bo);
   if (bridge.open() != HalStatus::Ok) return fail(std::string("LCM bridge: ") + bridge.lastError(), kExitUsage);
   if (bridge.fileno() < 0)
@@ -768,6 +770,11 @@ int main(int argc, char** argv) {
   app.add_option("--bridge", opt.bridge_url,
                  "Run only the simulator, as the LCM bridge of a controller in another process "
                  "(softwalk-robot, hal.kind lcm) on this LCM URL, e.g. tcpq://127.0.0.1:7700");
+  app.add_option("--bridge-watchdog-periods", opt.bridge_watchdog_periods,
+                 "With --bridge: control periods without a command before the bridge holds the "
+                 "servos itself")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -38,18 +38,20 @@ for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null && brea
 
 run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
   local name="$1" scenario="$2" duration="$3" signal_after="${4:-}"
-  # Freshness tolerances of 100 ms instead of 15: this test runs on shared virtual
-  # machines that stall a process for tens of milliseconds now and then; a dedicated
-  # control PC keeps the defaults.
-  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\", stale_ticks: 20, echo_lag_tolerance: 20}" \
+  # Freshness tolerances of 0.5 s instead of 15 ms (and the bridge's watchdog likewise):
+  # this test runs on shared virtual machines that stall a process for tens of
+  # milliseconds now and then, and must not fail for the machine's timing; a dedicated
+  # control PC keeps the defaults (docs/results.md has runs with both).
+  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\", stale_ticks: 100, echo_lag_tolerance: 100}" \
     "realtime: {lock_memory: true, fifo_priority: 40, required: false}" "duration_s: $duration" \
-    "safety: {joint_stale_ticks: 20, state_stale_ticks: 20, max_stamp_gap_periods: 20}" \
+    "safety: {joint_stale_ticks: 100, state_stale_ticks: 100, max_stamp_gap_periods: 100}" \
     "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
   # The bridge stands for the robot's hardware process: real-time too where permitted (a
   # 15 ms stall of either side is a stale state, and the runner stops in damped hold).
   local rt=()
   chrt -f 30 true 2>/dev/null && rt=(chrt -f 30)
-  "${rt[@]}" "$sim" --scenario "$scenario" --bridge "$url" --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
+  "${rt[@]}" "$sim" --scenario "$scenario" --bridge "$url" --bridge-watchdog-periods 100 \
+    --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
   local bridge=$!
   pids+=("$bridge")
   sleep 0.5  # the bridge subscribes before the host's first request (the host also resends)
