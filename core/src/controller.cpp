@@ -1,6 +1,7 @@
 #include "softwalk/controller.hpp"
 
 #include "softwalk/geometry2d.hpp"
+#include "softwalk/support_area.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,16 +11,12 @@ namespace softwalk {
 
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
 Eigen::Isometry3d poseFromFoot(const FootPose& foot) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = Eigen::AngleAxisd(foot.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X.translation() = foot.position_world;
   return X;
 }
-
-double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
 /// The admittance offset delta = [P, Theta] (sole frame) as a transform in the sole frame.
 Eigen::Isometry3d offsetTransform(const SoleOffset6d& delta) {
@@ -31,8 +28,64 @@ Eigen::Isometry3d offsetTransform(const SoleOffset6d& delta) {
   return X;
 }
 
-double tiltDeg(const Eigen::Matrix3d& R_world_base) {
-  return std::acos(std::clamp(R_world_base(2, 2), -1.0, 1.0)) * kRadToDeg;
+/// The controller's model: the nominal stance from the half-sitting posture, and the
+/// derived constants filled into copies of the user's component configurations.
+ControllerModel buildModel(const KinematicModel& model, const RobotDescription& robot,
+                           const ControllerConfig& config) {
+  ControllerModel m;
+  m.control_period_s = config.control_period_s;
+  m.half_sitting = halfSittingPosture(model, robot);
+  m.sole = robot.sole;
+
+  // The nominal stance: half-sitting with the feet's midpoint at the world origin and the
+  // soles on z = 0. The world frame of the controller is this stance's frame.
+  KinematicData kin(model);
+  forwardKinematics(model, kin, Eigen::Isometry3d::Identity(), m.half_sitting);
+  const Eigen::Vector3d left0 = framePose(kin, model.frameIndex(robot.sole_frames.left)).translation();
+  const Eigen::Vector3d right0 = framePose(kin, model.frameIndex(robot.sole_frames.right)).translation();
+  Eigen::Isometry3d base0 = Eigen::Isometry3d::Identity();
+  base0.translation() = -Eigen::Vector3d(0.5 * (left0.x() + right0.x()), 0.5 * (left0.y() + right0.y()),
+                                         std::min(left0.z(), right0.z()));
+  forwardKinematics(model, kin, base0, m.half_sitting);
+  const Eigen::Isometry3d left_sole = framePose(kin, model.frameIndex(robot.sole_frames.left));
+  const Eigen::Isometry3d right_sole = framePose(kin, model.frameIndex(robot.sole_frames.right));
+  // z_c of the LIPM is the robot's own half-sitting COM height above its soles.
+  m.com_height_m = centerOfMass(kin).z() - 0.5 * (left_sole.translation().z() +
+                                                  right_sole.translation().z());
+  m.nominal_base_world = base0;
+  m.nominal_sole_world[static_cast<size_t>(index(Side::Left))] = left_sole;
+  m.nominal_sole_world[static_cast<size_t>(index(Side::Right))] = right_sole;
+  m.nominal_stance.feet[static_cast<size_t>(index(Side::Left))] = {left_sole.translation(), yawOf(left_sole.linear())};
+  m.nominal_stance.feet[static_cast<size_t>(index(Side::Right))] = {right_sole.translation(), yawOf(right_sole.linear())};
+  // The torso's half-sitting attitude (HRP-4 leans its chest forward): the whole-body
+  // kinematics keeps the torso at that attitude above an upright pelvis.
+  m.torso_in_upright = framePose(kin, model.frameIndex(robot.torso_frame)).linear();
+
+  m.gravity_mps2 = config.stabilizer.distribution.gravity_mps2;
+  m.omega_rad_s = std::sqrt(m.gravity_mps2 / m.com_height_m);  // LIPM: omega^2 = g / z_c
+  m.total_mass_kg = model.totalMass();
+  m.nominal_force_z_N = 0.5 * m.total_mass_kg * m.gravity_mps2;  // paper VI
+
+  m.estimator = config.estimator;
+  m.estimator.control_period_s = m.control_period_s;
+  m.wpg = config.wpg;
+  m.wpg.com_height_m = m.com_height_m;
+  m.wpg.dt_s = m.control_period_s;
+  m.stabilizer = config.stabilizer;
+  m.stabilizer.zmp_com.com_height_m = m.com_height_m;
+  // Paper VI's poles (-4, -4, -3, -omega): a pole written "-omega" is resolved here.
+  for (auto& pole : m.stabilizer.zmp_com.poles) {
+    if (std::isnan(pole.real())) pole = {-m.omega_rad_s, 0.0};
+  }
+  m.stabilizer.zmp_com.dt_s = m.control_period_s;
+  m.stabilizer.admittance.dt_s = m.control_period_s;
+  m.stabilizer.mass_kg = m.total_mass_kg;
+  m.stabilizer.admittance.nominal_force_z_N = m.nominal_force_z_N;
+  m.stabilizer.distribution.sole_half_length_m = m.sole.half_length_m;
+  m.stabilizer.distribution.sole_half_width_m = m.sole.half_width_m;
+  m.ik = config.ik;
+  m.ik.dt_s = m.control_period_s;
+  return m;
 }
 
 }  // namespace
@@ -97,65 +150,25 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
       throw std::invalid_argument("frame '" + *frame + "' is not in the URDF " + robot.urdf_path);
     }
   }
-  model_ = &model;
-  robot_ = robot;
+  model_ = buildModel(model, robot, config);
   config_ = config;
-  q_half_sitting_ = halfSittingPosture(model, robot);
-  q_start_ = q_half_sitting_;
-  q_target_ = q_half_sitting_;
+  q_start_ = model_.half_sitting;
+  q_target_ = model_.half_sitting;
+  ik_base_world_ = model_.nominal_base_world;
+  const InitialStance& stance = model_.nominal_stance;
 
-  // The nominal stance: half-sitting with the feet's midpoint at the world origin and the
-  // soles on z = 0. The world frame of the controller is this stance's frame.
-  kin_.emplace(model);
-  forwardKinematics(model, *kin_, Eigen::Isometry3d::Identity(), q_half_sitting_);
-  const Eigen::Vector3d left0 = framePose(*kin_, model.frameIndex(robot.sole_frames.left)).translation();
-  const Eigen::Vector3d right0 = framePose(*kin_, model.frameIndex(robot.sole_frames.right)).translation();
-  Eigen::Isometry3d base0 = Eigen::Isometry3d::Identity();
-  base0.translation() = -Eigen::Vector3d(0.5 * (left0.x() + right0.x()), 0.5 * (left0.y() + right0.y()),
-                                         std::min(left0.z(), right0.z()));
-  forwardKinematics(model, *kin_, base0, q_half_sitting_);
-  const Eigen::Isometry3d left_sole = framePose(*kin_, model.frameIndex(robot.sole_frames.left));
-  const Eigen::Isometry3d right_sole = framePose(*kin_, model.frameIndex(robot.sole_frames.right));
-  const double com_height = centerOfMass(*kin_).z() - 0.5 * (left_sole.translation().z() +
-                                                             right_sole.translation().z());
-  ik_base_world_ = base0;
-  // The torso's half-sitting attitude (HRP-4 leans its chest forward): the whole-body
-  // kinematics keeps the torso at that attitude above an upright pelvis.
-  torso_in_upright_ = framePose(*kin_, model.frameIndex(robot.torso_frame)).linear();
-
-  // z_c of the LIPM is the robot's own half-sitting COM height above its soles.
-  config_.wpg.com_height_m = com_height;
-  config_.wpg.dt_s = config.control_period_s;
-  config_.stabilizer.zmp_com.com_height_m = com_height;
-  for (auto& pole : config_.stabilizer.zmp_com.poles) {
-    if (std::isnan(pole.real())) {
-      pole = {-std::sqrt(config_.stabilizer.distribution.gravity_mps2 / com_height), 0.0};
-    }
-  }
-  config_.stabilizer.zmp_com.dt_s = config.control_period_s;
-  config_.stabilizer.admittance.dt_s = config.control_period_s;
-  config_.stabilizer.mass_kg = model.totalMass();
-  config_.stabilizer.admittance.nominal_force_z_N =
-      0.5 * model.totalMass() * config_.stabilizer.distribution.gravity_mps2;  // paper VI
-  config_.stabilizer.distribution.sole_half_length_m = robot.sole.half_length_m;
-  config_.stabilizer.distribution.sole_half_width_m = robot.sole.half_width_m;
-  config_.ik.dt_s = config.control_period_s;
-  config_.estimator.control_period_s = config.control_period_s;
-
-  InitialStance stance;
-  stance.feet[static_cast<size_t>(index(Side::Left))] = {left_sole.translation(), yawOf(left_sole.linear())};
-  stance.feet[static_cast<size_t>(index(Side::Right))] = {right_sole.translation(), yawOf(right_sole.linear())};
-
-  estimator_.init(model, robot, config_.estimator, left_sole, right_sole);
-  wpg_.init(config_.wpg, stance, 0.0);
-  stabilizer_.init(config_.stabilizer);
+  estimator_.init(model, robot, model_.estimator,
+                  model_.nominal_sole_world[static_cast<size_t>(index(Side::Left))],
+                  model_.nominal_sole_world[static_cast<size_t>(index(Side::Right))]);
+  wpg_.init(model_.wpg, stance, 0.0);
+  stabilizer_.init(model_.stabilizer);
   if (config_.zmp_lag_x_s && stabilizer_.zmpCom().setZmpLag(ZmpComTracker::kAxisX, *config_.zmp_lag_x_s) != ZmpComStatus::Ok) {
     throw std::invalid_argument("identified zmp_lag.x_s is not a valid ZMP lag");
   }
   if (config_.zmp_lag_y_s && stabilizer_.zmpCom().setZmpLag(ZmpComTracker::kAxisY, *config_.zmp_lag_y_s) != ZmpComStatus::Ok) {
     throw std::invalid_argument("identified zmp_lag.y_s is not a valid ZMP lag");
   }
-  ik_.init(model, robot, config_.ik);
+  ik_.init(model, robot, model_.ik);
 
   // The walk, in the nominal stance's frame; streamed into the WPG when walking starts.
   walk_plan_local_ = FootstepPlan{};
@@ -186,7 +199,7 @@ void Controller::stop() {
   if (state_ != ControllerState::Failsafe) state_ = ControllerState::Stopped;
 }
 
-void Controller::enterStanding() {
+void Controller::enterStanding() noexcept {
   // The WPG starts at rest over the feet where the estimator sees them.
   const EstimatorOutput& est = estimator_.output();
   InitialStance stance;
@@ -201,7 +214,7 @@ void Controller::enterStanding() {
   phase_time_s_ = 0.0;
 }
 
-void Controller::startWalking() {
+void Controller::startWalking() noexcept {
   // Map the walk from the nominal stance's frame onto the stance the WPG stands on now.
   const WalkingReference& ref = wpg_.last();
   const Eigen::Vector3d mid_now =
@@ -223,7 +236,7 @@ void Controller::startWalking() {
   phase_time_s_ = 0.0;
 }
 
-bool Controller::checkSafety() {
+bool Controller::checkSafety() noexcept {
   const EstimatorOutput& est = estimator_.output();
   if (!est.kinematics_valid) {
     if (++invalid_ticks_ > config_.safety.max_invalid_ticks) {
@@ -240,16 +253,8 @@ bool Controller::checkSafety() {
     return false;
   }
   // COM ground projection against the support hull of the feet the WPG has on the ground.
-  const WalkingReference& ref = wpg_.last();
-  geometry2d::ConvexPolygon support;
-  for (Side s : kSides) {
-    const auto i = static_cast<size_t>(index(s));
-    if (!inContact(ref.phase, s)) continue;
-    const Eigen::Isometry3d& X = est.foot[i].sole_pose_world;
-    const auto sole = geometry2d::makeRectangle(X.translation().head<2>(), yawOf(X.linear()),
-                                                robot_.sole.half_length_m, robot_.sole.half_width_m);
-    support = support.empty() ? sole : geometry2d::convexHull(support, sole);
-  }
+  // The WPG has not been updated yet this tick: these are the previous reference's feet.
+  const geometry2d::ConvexPolygon support = supportPolygon(wpg_.last().phase, est, model_.sole);
   bool inside = false;
   const Eigen::Vector2d com = est.com_pos_world.head<2>();
   const Eigen::Vector2d nearest = geometry2d::nearestPoint(support, com, &inside);
@@ -261,7 +266,7 @@ bool Controller::checkSafety() {
   return true;
 }
 
-void Controller::balance() {
+void Controller::balance() noexcept {
   const EstimatorOutput& est = estimator_.output();
   const WalkingReference& ref = wpg_.update();
   expected_phase_ = ref.phase;
@@ -318,14 +323,44 @@ void Controller::balance() {
   const Eigen::Matrix3d upright = uprightOrientationBetween(
       targets.sole_pose_world[static_cast<size_t>(index(Side::Left))].linear(),
       targets.sole_pose_world[static_cast<size_t>(index(Side::Right))].linear());
-  targets.torso_orientation_world = upright * torso_in_upright_;
+  targets.torso_orientation_world = upright * model_.torso_in_upright;
   targets.pelvis_orientation_world = upright;
-  targets.posture = &q_half_sitting_;
+  targets.posture = &model_.half_sitting;
   telemetry_.ik = ik_.solve(targets, ik_base_world_, q_target_);
 }
 
-void Controller::update(const hal::RobotState& state, hal::JointCommand& command) {
-  const double dt = config_.control_period_s;
+void Controller::runBalancing() noexcept {
+  phase_time_s_ += model_.control_period_s;
+  if (!checkSafety()) {
+    state_ = ControllerState::Failsafe;
+    return;
+  }
+  const bool walking = state_ == ControllerState::Walking;
+  const int total = static_cast<int>(walk_plan_local_.steps.size());
+  if (walking) {
+    // Stream the plan into the WPG's queue as room frees up.
+    while (next_step_ < total &&
+           wpg_.appendFootstep(walk_plan_local_.steps[static_cast<size_t>(next_step_)])) {
+      ++next_step_;
+    }
+  }
+  balance();
+  if (walking) {
+    const WalkingReference& ref = wpg_.last();
+    telemetry_.steps_completed = next_step_ - ref.pending_steps;
+    if (next_step_ == total && ref.finished) {
+      telemetry_.walk_finished = true;
+      state_ = ControllerState::Standing;
+      phase_time_s_ = 0.0;
+    }
+  } else if (config_.walk.enabled && next_step_ == 0 && walk_plan_local_.steps.size() > 0 &&
+             telemetry_.steps_completed == 0 && phase_time_s_ >= config_.walk.stand_before_s) {
+    startWalking();
+  }
+}
+
+void Controller::update(const hal::RobotState& state, hal::JointCommand& command) noexcept {
+  const double dt = model_.control_period_s;
   if (state_ != ControllerState::Init) {
     estimator_.update(state, expected_phase_);
   }
@@ -336,7 +371,7 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
       for (Eigen::Index j = 0; j < q_start_.size(); ++j) {
         const bool ok = j < state.joint_valid.size() && state.joint_valid(j) &&
                         std::isfinite(state.joint_position(j));
-        q_start_(j) = ok ? state.joint_position(j) : q_half_sitting_(j);
+        q_start_(j) = ok ? state.joint_position(j) : model_.half_sitting(j);
       }
       estimator_.update(state, expected_phase_);
       phase_time_s_ = 0.0;
@@ -348,44 +383,14 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
       const double s = T > 0.0 ? std::clamp(phase_time_s_ / T, 0.0, 1.0) : 1.0;
       // Minimum-jerk blend: zero velocity and acceleration at both ends.
       const double blend = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-      q_target_ = q_start_ + blend * (q_half_sitting_ - q_start_);
+      q_target_ = q_start_ + blend * (model_.half_sitting - q_start_);
       if (s >= 1.0) enterStanding();
       break;
     }
     case ControllerState::Standing:
-      phase_time_s_ += dt;
-      if (!checkSafety()) {
-        state_ = ControllerState::Failsafe;
-        break;
-      }
-      balance();
-      if (config_.walk.enabled && next_step_ == 0 && walk_plan_local_.steps.size() > 0 &&
-          telemetry_.steps_completed == 0 && phase_time_s_ >= config_.walk.stand_before_s) {
-        startWalking();
-      }
+    case ControllerState::Walking:
+      runBalancing();
       break;
-    case ControllerState::Walking: {
-      phase_time_s_ += dt;
-      if (!checkSafety()) {
-        state_ = ControllerState::Failsafe;
-        break;
-      }
-      // Stream the plan into the WPG's queue as room frees up.
-      const int total = static_cast<int>(walk_plan_local_.steps.size());
-      while (next_step_ < total &&
-             wpg_.appendFootstep(walk_plan_local_.steps[static_cast<size_t>(next_step_)])) {
-        ++next_step_;
-      }
-      balance();
-      const WalkingReference& ref = wpg_.last();
-      telemetry_.steps_completed = next_step_ - ref.pending_steps;
-      if (next_step_ == total && ref.finished) {
-        telemetry_.walk_finished = true;
-        state_ = ControllerState::Standing;
-        phase_time_s_ = 0.0;
-      }
-      break;
-    }
     case ControllerState::Stopped:
     case ControllerState::Failsafe:
       break;
@@ -394,7 +399,12 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
   command.stamp_ns = state.stamp_ns;
   command.mode = state_ == ControllerState::Failsafe ? hal::ServoMode::DampedHold
                                                      : hal::ServoMode::Position;
-  command.position = q_target_;
+  if (command.position.size() == q_target_.size()) {
+    command.position = q_target_;
+  } else {
+    // Resizing would allocate in the tick: refuse the command instead.
+    command.mode = hal::ServoMode::DampedHold;
+  }
   command.velocity_ff.setZero();
   command.torque_ff.setZero();
   time_s_ += dt;
@@ -402,6 +412,11 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
   telemetry_.tick = tick_;
   telemetry_.state = state_;
   telemetry_.safety_event = safety_event_;
+  // The support area the tick ends with: this tick's reference feet at this tick's
+  // estimated sole poses (what the log and the simulator's ZMP metric look at).
+  const EstimatorOutput& est = estimator_.output();
+  telemetry_.support_world = supportPolygon(telemetry_.reference.phase, est, model_.sole);
+  telemetry_.support_box_world = supportBoundingBox(telemetry_.reference.phase, est, model_.sole);
 }
 
 }  // namespace softwalk

@@ -229,7 +229,8 @@ void Estimator::solveBase(const std::array<double, 2>& weights, const Eigen::Mat
       p_world_base += weights[k] * (anchor_pos_world_[k] - R_world_base * X_base_sole_[k].translation());
 }
 
-bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase, double dsp_left_weight) {
+bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
+                       double dsp_left_weight) noexcept {
   if (!data_) return false;
   const KinematicModel& model = *model_;
   KinematicData& data = *data_;

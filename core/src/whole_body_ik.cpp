@@ -347,7 +347,7 @@ void WholeBodyIk::fillResult(double cost, WholeBodyIkResult& result) const {
 
 WholeBodyIkResult WholeBodyIk::solve(const WholeBodyIkTargets& targets,
                                      Eigen::Isometry3d& base_pose_world,
-                                     Eigen::Ref<Eigen::VectorXd> q) {
+                                     Eigen::Ref<Eigen::VectorXd> q) noexcept {
   WholeBodyIkResult result;
   if (model_ == nullptr) {
     result.flags = kIkNotInitialized;

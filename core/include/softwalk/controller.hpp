@@ -17,6 +17,11 @@
 //
 // init() builds everything and may throw; update() is real-time (no allocation, no
 // exceptions, no I/O).
+//
+// Configuration and model: config() is the ControllerConfig exactly as the user wrote it.
+// What init() derives from the robot (COM height, mass, sole size, the "-omega" pole, the
+// control period handed to every component) lives in the ControllerModel, model(), with
+// the effective per-component configurations built from both.
 #pragma once
 
 #include "softwalk/estimator.hpp"
@@ -25,6 +30,7 @@
 #include "softwalk/kinematics.hpp"
 #include "softwalk/robot_description.hpp"
 #include "softwalk/stabilizer.hpp"
+#include "softwalk/support_area.hpp"
 #include "softwalk/walking_pattern.hpp"
 #include "softwalk/whole_body_ik.hpp"
 
@@ -32,6 +38,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 namespace softwalk {
@@ -97,6 +104,53 @@ struct ControllerTelemetry {
   bool walk_finished = false;
   double tilt_deg = 0.0;     ///< estimated pelvis tilt
   double com_support_distance_m = 0.0;  ///< > 0: COM projection outside the support hull
+  /// Support area at the end of the tick: the sole rectangles of the feet this tick's
+  /// reference has on the ground (reference.phase) at the tick's estimated sole poses,
+  /// world ground plane [m] (support_area.hpp). The safety check of the tick used the
+  /// previous tick's reference phase instead: it runs before the WPG's update.
+  geometry2d::ConvexPolygon support_world;
+  SupportBox support_box_world;  ///< the same rectangles' axis-aligned bounding box
+};
+
+// The telemetry is copied into fixed-size snapshots inside the tick: no member may own memory.
+static_assert(std::is_trivially_destructible_v<ControllerTelemetry>,
+              "ControllerTelemetry must hold no heap-owning member");
+
+/// What Controller::init() derives from the kinematic model, the robot description and
+/// the configuration, fixed afterwards. World frame: the nominal stance's (feet midpoint
+/// at the origin, soles on z = 0, x forward).
+struct ControllerModel {
+  double control_period_s = 0.005;  ///< tick period of every component [s] (the config's)
+  /// z_c of the LIPM: the half-sitting COM height above the soles' mean height [m].
+  double com_height_m = 0.0;
+  double gravity_mps2 = 9.81;   ///< the stabilizer's g (distribution.gravity_mps2) [m/s^2]
+  /// LIPM natural frequency sqrt(g / z_c) [1/s]; "-omega" poles become -omega_rad_s.
+  double omega_rad_s = 0.0;
+  double total_mass_kg = 0.0;   ///< M of eq. (11), the kinematic model's mass [kg]
+  /// Each foot's share of the weight in double support, 0.5 M g [N] (paper VI): the
+  /// admittance's nominal vertical force.
+  double nominal_force_z_N = 0.0;
+  SoleGeometry sole;            ///< contact rectangle of each sole (half sizes) [m]
+  /// Half-sitting in the model's joint order [rad]: the posture ramp's goal and the
+  /// whole-body kinematics' posture target.
+  Eigen::VectorXd half_sitting;
+  /// The nominal stance: half-sitting soles, the estimator's initial anchors and the
+  /// frame the walk plan is written in.
+  InitialStance nominal_stance;
+  std::array<Eigen::Isometry3d, 2> nominal_sole_world{Eigen::Isometry3d::Identity(),
+                                                      Eigen::Isometry3d::Identity()};
+  /// Base pose of the nominal stance: the whole-body kinematics' first base estimate.
+  Eigen::Isometry3d nominal_base_world = Eigen::Isometry3d::Identity();
+  /// The torso's half-sitting attitude above an upright pelvis (HRP-4 leans its chest
+  /// forward): the whole-body kinematics keeps it.
+  Eigen::Matrix3d torso_in_upright = Eigen::Matrix3d::Identity();
+
+  // Effective configurations handed to the components: the user's, with the derived
+  // values above filled in.
+  EstimatorConfig estimator;
+  WalkingPatternConfig wpg;
+  StabilizerConfig stabilizer;
+  WholeBodyIkConfig ik;
 };
 
 class Controller {
@@ -106,8 +160,10 @@ class Controller {
   void init(const KinematicModel& model, const RobotDescription& robot,
             const ControllerConfig& config);
 
-  /// One tick.
-  void update(const hal::RobotState& state, hal::JointCommand& command);
+  /// One tick. `command` must be sized to the model's joints (JointCommand::resize); a
+  /// command of another size is not resized (that would allocate): its position is left
+  /// as it is and its mode set to the damped hold.
+  void update(const hal::RobotState& state, hal::JointCommand& command) noexcept;
 
   /// Asks the controller to stop: it keeps holding its last posture target.
   void stop();
@@ -117,20 +173,25 @@ class Controller {
   const ControllerTelemetry& telemetry() const { return telemetry_; }
   const EstimatorOutput& estimate() const { return estimator_.output(); }
   /// Half-sitting in the model's joint order [rad].
-  const Eigen::VectorXd& halfSitting() const { return q_half_sitting_; }
+  const Eigen::VectorXd& halfSitting() const { return model_.half_sitting; }
+  /// The configuration exactly as given to init().
   const ControllerConfig& config() const { return config_; }
+  /// What init() derived from the robot and the configuration.
+  const ControllerModel& model() const { return model_; }
   /// The footsteps of the walk in the initial stance's frame (midpoint at the origin).
   const FootstepPlan& plannedWalk() const { return walk_plan_local_; }
 
  private:
-  void enterStanding();
-  void startWalking();
-  void balance();
-  bool checkSafety();
+  void enterStanding() noexcept;
+  void startWalking() noexcept;
+  /// The Standing and Walking tick: safety check, then the balance pipeline, with the
+  /// walk's footstep streaming before and its start or end check after.
+  void runBalancing() noexcept;
+  void balance() noexcept;
+  bool checkSafety() noexcept;
 
-  const KinematicModel* model_ = nullptr;
   ControllerConfig config_;
-  RobotDescription robot_;
+  ControllerModel model_;
   ControllerState state_ = ControllerState::Init;
   SafetyEvent safety_event_ = SafetyEvent::None;
   int64_t tick_ = 0;
@@ -143,15 +204,12 @@ class Controller {
   WalkingPatternGenerator wpg_;
   Stabilizer stabilizer_;
   WholeBodyIk ik_;
-  std::optional<KinematicData> kin_;  ///< scratch FK for the initial stance
   FootstepPlan walk_plan_local_;
   int next_step_ = 0;         ///< next footstep of the plan to stream into the WPG
 
-  Eigen::VectorXd q_half_sitting_;
   Eigen::VectorXd q_start_;
   Eigen::VectorXd q_target_;
   Eigen::Isometry3d ik_base_world_ = Eigen::Isometry3d::Identity();
-  Eigen::Matrix3d torso_in_upright_ = Eigen::Matrix3d::Identity();  ///< half-sitting torso
   /// Per foot: where it stands (anchor) in contact, its WPG target otherwise.
   std::array<Eigen::Isometry3d, 2> contact_pose_world_{Eigen::Isometry3d::Identity(),
                                                        Eigen::Isometry3d::Identity()};

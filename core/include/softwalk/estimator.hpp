@@ -199,7 +199,7 @@ class Estimator {
   /// Returns true when every input was valid and used. Real-time; before init() it
   /// returns false and does nothing.
   bool update(const hal::RobotState& state, StancePhase expected_phase,
-              double dsp_left_weight = std::numeric_limits<double>::quiet_NaN());
+              double dsp_left_weight = std::numeric_limits<double>::quiet_NaN()) noexcept;
 
   const EstimatorOutput& output() const { return out_; }
   const EstimatorConfig& config() const { return config_; }

@@ -178,7 +178,7 @@ class WholeBodyIk {
   /// per-tick budget of its input. On kIkInvalidInput / kIkNotInitialized nothing is
   /// changed.
   WholeBodyIkResult solve(const WholeBodyIkTargets& targets, Eigen::Isometry3d& base_pose_world,
-                          Eigen::Ref<Eigen::VectorXd> q);
+                          Eigen::Ref<Eigen::VectorXd> q) noexcept;
 
   bool initialized() const { return model_ != nullptr; }
   const WholeBodyIkConfig& config() const { return config_; }
