@@ -1,8 +1,9 @@
 # `cmake --install`: libraries, headers, executables, scripts, the robot and scenario data
 # and an exported CMake package, so that another project can
 #
-#   find_package(softwalk REQUIRED)                  # softwalk::core, ::config, ::hal_api, ::can_protocol, ::hal_can
-#   find_package(softwalk REQUIRED COMPONENTS sim)   # also ::sim, ::hal_mujoco, ::hal_lcm, ::telemetry, ::render, ::lcmtypes
+#   find_package(softwalk REQUIRED)                  # softwalk::core, ::yaml, ::config, ::hal_api, ::can_protocol, ::hal_can
+#   find_package(softwalk REQUIRED COMPONENTS sim)   # also ::sim_scenario, ::sim, ::hal_mujoco, ::hal_lcm, ::telemetry,
+#                                                    #      ::run, ::run_sim, ::render, ::lcmtypes
 #
 # Included once at the end of the top-level CMakeLists.txt, when every target exists.
 # Two export sets so that a consumer of the controller alone needs neither MuJoCo nor LCM.
@@ -13,13 +14,14 @@ set(SOFTWALK_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/softwalk)
 set(SOFTWALK_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/softwalk)
 
 set(softwalk_core_export_targets)
-foreach(t softwalk_hal_api softwalk_core softwalk_config softwalk_can_protocol softwalk_hal_can)
+foreach(t softwalk_hal_api softwalk_core softwalk_yaml softwalk_config softwalk_can_protocol softwalk_hal_can)
   if(TARGET ${t})
     list(APPEND softwalk_core_export_targets ${t})
   endif()
 endforeach()
 set(softwalk_sim_export_targets)
-foreach(t softwalk_lcmtypes softwalk_hal_lcm softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render)
+foreach(t softwalk_lcmtypes softwalk_hal_lcm softwalk_sim_scenario softwalk_sim softwalk_hal_mujoco softwalk_telemetry
+    softwalk_can_emulator softwalk_run softwalk_run_sim softwalk_render)
   if(TARGET ${t})
     list(APPEND softwalk_sim_export_targets ${t})
   endif()
@@ -40,8 +42,8 @@ foreach(t ${softwalk_core_export_targets} ${softwalk_sim_export_targets})
   endif()
 endforeach()
 
-# The telemetry and renderer headers live flat in sim/ and are included by bare name.
-foreach(t softwalk_telemetry softwalk_render)
+# The renderer and emulator headers live flat in sim/ and are included by bare name.
+foreach(t softwalk_render softwalk_can_emulator)
   if(TARGET ${t})
     target_include_directories(${t} PUBLIC $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/softwalk/sim>)
   endif()
@@ -63,16 +65,15 @@ else()
 endif()
 
 # Headers. Each include/ tree is laid out as it is included (softwalk/..., softwalk/hal/...).
-foreach(dir core/include hal/include hal/mujoco/include hal/can/include hal/lcm/include sim/include)
+foreach(dir core/include core/yaml/include hal/include hal/can/include hal/lcm/include sim/scenario/include
+    sim/telemetry/include sim/world/include sim/mujoco_hal/include sim/run/include)
   if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${dir})
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
       FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
   endif()
 endforeach()
-if(TARGET softwalk_telemetry OR TARGET softwalk_render)
-  install(FILES ${PROJECT_SOURCE_DIR}/sim/telemetry_log.hpp ${PROJECT_SOURCE_DIR}/sim/telemetry_publisher.hpp
-    ${PROJECT_SOURCE_DIR}/sim/renderer.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/softwalk/sim)
-endif()
+install(FILES ${PROJECT_SOURCE_DIR}/sim/renderer.hpp ${PROJECT_SOURCE_DIR}/sim/servo_emulator.hpp
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/softwalk/sim)
 # lcm-gen's headers (softwalk_lcm/*.hpp) and the types jar lcm-spy loads.
 install(DIRECTORY ${PROJECT_BINARY_DIR}/lcmtypes/cpp/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
   FILES_MATCHING PATTERN "*.hpp")

@@ -1,26 +1,42 @@
-# The simulated world (MJCF generated from the robot's URDF: floating base, servos,
-# sensors, soles, terrain) and the sim harness executable.
-file(GLOB SOFTWALK_SIM_SOURCES CONFIGURE_DEPENDS world/*.cpp)
-if(NOT SOFTWALK_SIM_SOURCES)
-  return()
-endif()
+# The simulator side. Everything that links MuJoCo is in this folder: the world (MJCF from
+# the robot's URDF, terrain, soft soles), its HAL backend, the CAN servo emulator, the
+# renderer and softwalk-sim. Three libraries here link no MuJoCo, so that softwalk-robot,
+# softwalk-identify and softwalk-log-export need none: the scenario's world keys
+# (softwalk_sim_scenario), the telemetry (softwalk_telemetry) and the run library
+# (softwalk_run). docs/architecture.md has the graph.
+find_package(Threads REQUIRED)
+
+# A scenario with its world: the controller's keys (softwalk_config) plus terrain, pads,
+# sensor noise, emulated CAN and fall detection, as plain data.
+add_library(softwalk_sim_scenario STATIC scenario/src/scenario.cpp scenario/src/world_options.cpp)
+add_library(softwalk::sim_scenario ALIAS softwalk_sim_scenario)
+target_include_directories(softwalk_sim_scenario PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/scenario/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(softwalk_sim_scenario PUBLIC softwalk_config PRIVATE softwalk_warnings)
+
+# Telemetry: channels, messages and their conversions at the bottom; the log writer, the
+# validated reader, the CSV export and the live publisher on top of them.
+file(GLOB SOFTWALK_TELEMETRY_SOURCES CONFIGURE_DEPENDS telemetry/src/*.cpp)
+add_library(softwalk_telemetry STATIC ${SOFTWALK_TELEMETRY_SOURCES})
+add_library(softwalk::telemetry ALIAS softwalk_telemetry)
+target_include_directories(softwalk_telemetry PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/telemetry/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(softwalk_telemetry
+  PUBLIC softwalk_core softwalk_hal_api softwalk_lcmtypes Threads::Threads
+  PRIVATE softwalk_warnings)
+
+# The world (MuJoCo).
+file(GLOB SOFTWALK_SIM_SOURCES CONFIGURE_DEPENDS world/src/*.cpp)
 add_library(softwalk_sim STATIC ${SOFTWALK_SIM_SOURCES})
+add_library(softwalk::sim ALIAS softwalk_sim)
 target_include_directories(softwalk_sim PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/world/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(softwalk_sim
-  PUBLIC softwalk_core mujoco::mujoco
+  PUBLIC softwalk_core softwalk_sim_scenario mujoco::mujoco
   PRIVATE urdfdom::urdfdom_model softwalk_warnings)
 
-# The simulator's LCM log writer and the validating log reader (tools use it too).
-if(TARGET softwalk_hal_mujoco)
-  find_package(Threads REQUIRED)
-  add_library(softwalk_telemetry STATIC telemetry_log.cpp telemetry_publisher.cpp)
-  target_include_directories(softwalk_telemetry PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
-  target_link_libraries(softwalk_telemetry
-    PUBLIC softwalk_core softwalk_hal_mujoco softwalk_lcmtypes Threads::Threads
-    PRIVATE softwalk_warnings)
-  target_compile_definitions(softwalk_telemetry PUBLIC SOFTWALK_HAVE_TELEMETRY_LOG=1)
-endif()
+# The MuJoCo backend of the HAL.
+add_subdirectory(mujoco_hal)
 
 # Offscreen rendering of runs (OSMesa on the CPU, PNG frames with lodepng).
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
@@ -34,19 +50,16 @@ target_link_libraries(softwalk_render PUBLIC mujoco::mujoco
 target_compile_definitions(softwalk_render PUBLIC SOFTWALK_HAVE_RENDERER=1)
 
 # The servo side of the CAN protocol on the simulated robot (softwalk-sim --hal can).
-if(TARGET softwalk_hal_mujoco AND TARGET softwalk_hal_can)
-  add_library(softwalk_can_emulator STATIC servo_emulator.cpp)
-  target_include_directories(softwalk_can_emulator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
-  target_link_libraries(softwalk_can_emulator
-    PUBLIC softwalk_hal_mujoco softwalk_hal_can softwalk_core PRIVATE softwalk_warnings)
-endif()
+add_library(softwalk_can_emulator STATIC servo_emulator.cpp)
+target_include_directories(softwalk_can_emulator PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>)
+target_link_libraries(softwalk_can_emulator
+  PUBLIC softwalk_hal_mujoco softwalk_hal_can softwalk_sim_scenario softwalk_core PRIVATE softwalk_warnings)
 
-if(TARGET softwalk_hal_mujoco)
-  add_executable(softwalk-sim softwalk_sim_main.cpp summary.cpp)
-  target_link_libraries(softwalk-sim PRIVATE softwalk_sim softwalk_hal_mujoco softwalk_config
-    softwalk_core softwalk_telemetry softwalk_render softwalk_can_emulator CLI11::CLI11
-    softwalk_hal_lcm softwalk_warnings)
-  target_compile_definitions(softwalk-sim PRIVATE
-    SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
-    SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")
-endif()
+# The run library (softwalk_run, no MuJoCo) and the simulated backends (softwalk_run_sim).
+add_subdirectory(run)
+
+add_executable(softwalk-sim softwalk_sim_main.cpp)
+target_link_libraries(softwalk-sim PRIVATE softwalk_run_sim CLI11::CLI11 softwalk_warnings)
+target_compile_definitions(softwalk-sim PRIVATE
+  SOFTWALK_DEFAULT_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
+  SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")

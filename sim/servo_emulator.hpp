@@ -17,11 +17,11 @@
 // (bus-off: an error frame to the host, silence both ways, then a restart).
 #pragma once
 
-#include "softwalk/config.hpp"
+#include "softwalk/sim/scenario.hpp"
 #include "softwalk/hal/can/bus_map.hpp"
 #include "softwalk/hal/can/frame_link.hpp"
 #include "softwalk/hal/can/protocol.hpp"
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 #include "softwalk/robot_description.hpp"
 
 #include <cstdint>

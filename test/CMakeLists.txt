@@ -1,9 +1,17 @@
 include(GoogleTest)
 
-# Pure controller tests: no simulator.
+# The shared rig: a scenario's controller against its simulated robot, through the run
+# library as softwalk-sim runs it (test/rig/sim_rig.hpp).
+add_library(softwalk_test_rig STATIC rig/sim_rig.cpp)
+target_include_directories(softwalk_test_rig PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/rig)
+target_link_libraries(softwalk_test_rig PUBLIC softwalk_run_sim PRIVATE softwalk_warnings)
+target_compile_definitions(softwalk_test_rig PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+
+# Controller tests: no simulator.
 file(GLOB SOFTWALK_CORE_TESTS CONFIGURE_DEPENDS core/*.cpp)
 add_executable(softwalk_core_tests ${SOFTWALK_CORE_TESTS})
-target_link_libraries(softwalk_core_tests PRIVATE softwalk_core softwalk_config
+# Scenario files are read with the world's keys too (softwalk_sim_scenario: no MuJoCo).
+target_link_libraries(softwalk_core_tests PRIVATE softwalk_core softwalk_config softwalk_sim_scenario
   GTest::gtest_main softwalk_warnings)
 target_compile_definitions(softwalk_core_tests PRIVATE
   SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
@@ -14,13 +22,8 @@ gtest_discover_tests(softwalk_core_tests DISCOVERY_TIMEOUT 60)
 file(GLOB SOFTWALK_SIM_TESTS CONFIGURE_DEPENDS sim/*.cpp)
 if(SOFTWALK_SIM_TESTS)
   add_executable(softwalk_sim_tests ${SOFTWALK_SIM_TESTS})
-  target_link_libraries(softwalk_sim_tests PRIVATE softwalk_core softwalk_config
-    mujoco::mujoco GTest::gtest_main softwalk_warnings)
-  foreach(lib softwalk_sim softwalk_hal_mujoco softwalk_telemetry softwalk_render softwalk_can_emulator)
-    if(TARGET ${lib})
-      target_link_libraries(softwalk_sim_tests PRIVATE ${lib})
-    endif()
-  endforeach()
+  target_link_libraries(softwalk_sim_tests PRIVATE softwalk_test_rig softwalk_render softwalk_sim
+    GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_sim_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}"
     SOFTWALK_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -31,12 +34,7 @@ endif()
 file(GLOB SOFTWALK_ALLOC_TESTS CONFIGURE_DEPENDS alloc/*.cpp)
 if(SOFTWALK_ALLOC_TESTS)
   add_executable(softwalk_alloc_tests ${SOFTWALK_ALLOC_TESTS})
-  target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_core softwalk_config
-    softwalk_hal_mujoco softwalk_sim softwalk_telemetry GTest::gtest_main softwalk_warnings)
-  if(TARGET softwalk_hal_lcm)
-    target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_hal_lcm)
-  endif()
-  target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_can_emulator)
+  target_link_libraries(softwalk_alloc_tests PRIVATE softwalk_test_rig GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_alloc_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_alloc_tests DISCOVERY_TIMEOUT 60)
@@ -48,7 +46,7 @@ endif()
 file(GLOB SOFTWALK_CAN_TESTS CONFIGURE_DEPENDS can/*.cpp)
 if(SOFTWALK_CAN_TESTS)
   add_executable(softwalk_can_tests ${SOFTWALK_CAN_TESTS})
-  target_link_libraries(softwalk_can_tests PRIVATE softwalk_can_protocol softwalk_hal_can yaml-cpp
+  target_link_libraries(softwalk_can_tests PRIVATE softwalk_can_protocol softwalk_hal_can softwalk_yaml
     GTest::gtest_main softwalk_warnings)
   target_compile_definitions(softwalk_can_tests PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
   gtest_discover_tests(softwalk_can_tests DISCOVERY_TIMEOUT 60)
@@ -85,8 +83,7 @@ if(SOFTWALK_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB SOFTWALK_BENCH_SOURCES CONFIGURE_DEPENDS bench/*.cpp)
   add_executable(softwalk-bench ${SOFTWALK_BENCH_SOURCES})
-  target_link_libraries(softwalk-bench PRIVATE softwalk_core softwalk_config softwalk_hal_mujoco
-    softwalk_sim softwalk_telemetry softwalk_can_emulator benchmark::benchmark softwalk_warnings)
+  target_link_libraries(softwalk-bench PRIVATE softwalk_test_rig benchmark::benchmark softwalk_warnings)
   target_compile_definitions(softwalk-bench PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
 endif()
 
@@ -126,7 +123,7 @@ if(TARGET softwalk_hal_lcm)
   add_executable(softwalk_lcm_tests ${SOFTWALK_LCM_TEST_SOURCES})
   target_link_libraries(softwalk_lcm_tests PRIVATE softwalk_hal_lcm GTest::gtest_main softwalk_warnings)
   if(TARGET softwalk_hal_mujoco)
-    target_link_libraries(softwalk_lcm_tests PRIVATE softwalk_hal_mujoco softwalk_core softwalk_config)
+    target_link_libraries(softwalk_lcm_tests PRIVATE softwalk_test_rig)
   endif()
   target_compile_definitions(softwalk_lcm_tests PRIVATE
     SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
@@ -146,3 +143,11 @@ if(TARGET softwalk_hal_lcm)
     set_tests_properties(lcm.sim_robot_tcpq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL ON)
   endif()
 endif()
+
+# The dependency rules of docs/architecture.md on the source tree (which folder may include
+# which, no include cycle), and the executables that must link no MuJoCo.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME arch.dependency_rules
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/arch/check_dependencies.py ${CMAKE_SOURCE_DIR})
+add_test(NAME arch.no_mujoco COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/arch/no_mujoco.sh
+  $<TARGET_FILE:softwalk-identify> $<TARGET_FILE:softwalk-log-export>)

@@ -1,17 +1,15 @@
-# Offline tools: identification, plots, the lcm-spy launcher.
+# Offline tools: identification, plots, the lcm-spy launcher, the robot runner.
 
-if(TARGET softwalk_telemetry)
-  add_subdirectory(identify)
-  # softwalk-log-export LOG --csv DIR: the only tool that reads binary logs.
-  add_executable(softwalk-log-export softwalk_log_export.cpp)
-  target_link_libraries(softwalk-log-export PRIVATE softwalk_telemetry CLI11::CLI11
-    softwalk_warnings)
+add_subdirectory(identify)
 
-  # softwalk-plot LOG --out DIR: the paper's Fig. 8 from a log (Python, numpy, matplotlib),
-  # copied next to softwalk-log-export, which it runs first.
-  foreach(f softwalk-plot softwalk_plot.py)
-    configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/${f} COPYONLY)
-  endforeach()
-endif()
+# softwalk-log-export LOG --csv DIR: the only tool that reads binary logs.
+add_executable(softwalk-log-export softwalk_log_export.cpp)
+target_link_libraries(softwalk-log-export PRIVATE softwalk_telemetry CLI11::CLI11 softwalk_warnings)
+
+# softwalk-plot LOG --out DIR: the paper's Fig. 8 from a log (Python, numpy, matplotlib),
+# copied next to softwalk-log-export, which it runs first.
+foreach(f softwalk-plot softwalk_plot.py)
+  configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/${f} COPYONLY)
+endforeach()
 
 add_subdirectory(robot)

@@ -5,7 +5,7 @@
 // Exit codes: 0 the log is intact and exported; 2 usage error, or the file is missing, not
 // an LCM log, not a softwalk log, truncated or damaged (the valid events are still
 // exported, the problem is named on stderr).
-#include "telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_csv.hpp"
 
 #include <CLI/CLI.hpp>
 

@@ -14,6 +14,5 @@ add_library(softwalk::hal_can ALIAS softwalk_hal_can)
 target_include_directories(softwalk_hal_can PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # The bus map reuses the configuration reader's file:line:key errors.
-target_include_directories(softwalk_hal_can PRIVATE ${PROJECT_SOURCE_DIR}/core/src/config)
 target_link_libraries(softwalk_hal_can PUBLIC softwalk_can_protocol softwalk::hal_api softwalk_core
-  PRIVATE softwalk_config yaml-cpp softwalk_warnings)
+  PRIVATE softwalk_yaml softwalk_warnings)

@@ -3,19 +3,9 @@
 // The publisher runs without its thread (drain() between batches, outside the counted
 // scopes): the counter sees every thread's allocations, and the publisher side is allowed
 // to allocate.
-#ifndef SOFTWALK_HAVE_TELEMETRY_LOG
-
-#include <gtest/gtest.h>
-
-TEST(Allocations, TelemetryHandoffNotLinked) {
-  GTEST_SKIP() << "softwalk_alloc_tests does not link softwalk_telemetry";
-}
-
-#else
-
 #include "alloc_counter.hpp"
 
-#include "telemetry_publisher.hpp"
+#include "softwalk/telemetry/telemetry_publisher.hpp"
 
 #include <gtest/gtest.h>
 
@@ -78,4 +68,3 @@ TEST(Allocations, TelemetryHandoff) {
 }  // namespace
 }  // namespace softwalk::test
 
-#endif  // SOFTWALK_HAVE_TELEMETRY_LOG

@@ -1,16 +1,14 @@
 // The whole-body kinematics alone, and one full controller tick mid-walk (estimator, WPG,
 // stabilizer, whole-body kinematics, safety) on HRP-4 walking on soft soles in MuJoCo. The
 // simulator runs between ticks; only controller.update() is timed (manual timing).
+#include "sim_rig.hpp"
+
 #include "softwalk/config.hpp"
-#include "softwalk/controller.hpp"
-#include "softwalk/hal/mujoco_hal.hpp"
 #include "softwalk/kinematics.hpp"
 #include "softwalk/whole_body_ik.hpp"
 
 #include <benchmark/benchmark.h>
 
-#include <chrono>
-#include <memory>
 
 namespace {
 
@@ -49,51 +47,28 @@ void BM_WholeBodyIK(benchmark::State& st) {
 BENCHMARK(BM_WholeBodyIK);
 
 void BM_ControlTick(benchmark::State& st) {
-  Scenario sc = loadScenario(kConfig + "/scenarios/paper_gravel.yaml");
-  sc.controller.walk.parameters.num_steps = 400;  // mid-walk for the whole benchmark
-  sc.controller.walk.parameters.dsp_duration_s = 0.3;
-  sc.controller.walk.parameters.ssp_duration_s = 0.8;
-  const KinematicModel model = KinematicModel::fromUrdfFile(sc.robot.urdf_path, sc.robot.base_link);
-  Controller controller;
-  controller.init(model, sc.robot, sc.controller);
-  hal::MujocoHalOptions options;
-  options.robot = sc.robot;
-  options.world.timestep_s = sc.timing.physics_step_s;
-  options.world.sole = sim::SoleKind::SoftPads;
-  options.world.terrain = sim::TerrainKind::Flat;
-  auto hal = std::make_unique<hal::MujocoHal>(options);
-  hal::HalDescription desc;
-  desc.joint_names = model.jointNames();
-  desc.ft_sensor_frames = {sc.robot.ft_sensor_frames.left, sc.robot.ft_sensor_frames.right};
-  desc.imu_frame = sc.robot.imu_frame;
-  desc.control_period_s = sc.timing.control_period_s;
-  if (hal->init(desc) != hal::HalStatus::Ok || hal->configure() != hal::HalStatus::Ok ||
-      hal->setInitialStateOnGround(Eigen::Isometry3d::Identity(), controller.halfSitting()) !=
-          hal::HalStatus::Ok ||
-      hal->activate() != hal::HalStatus::Ok) {
-    st.SkipWithError(hal->lastError());
+  test::SimRig rig("scenarios/paper_gravel.yaml");
+  rig.scenario.controller.walk.parameters.num_steps = 400;  // mid-walk for the whole benchmark
+  rig.scenario.controller.walk.parameters.dsp_duration_s = 0.3;
+  rig.scenario.controller.walk.parameters.ssp_duration_s = 0.8;
+  rig.scenario.world.terrain = sim::TerrainKind::Flat;  // soft soles on flat ground
+  if (!rig.start()) {
+    st.SkipWithError(rig.error.c_str());
     return;
   }
-  hal::RobotState state;
-  state.resize(model.numJoints(), 2);
-  hal::JointCommand command, applied;
-  command.resize(model.numJoints());
-  applied.resize(model.numJoints());
+  bool serviced = true;
   // Stand and start walking before timing.
   for (int k = 0; k < 800; ++k) {
-    hal->read(state);
-    controller.update(state, command);
-    hal->write(command, applied);
+    rig.loop.read();
+    rig.loop.update();
+    rig.loop.write(serviced);
   }
   for (auto _ : st) {
-    hal->read(state);
-    const auto t0 = std::chrono::steady_clock::now();
-    controller.update(state, command);
-    const auto t1 = std::chrono::steady_clock::now();
-    st.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
-    hal->write(command, applied);
+    rig.loop.read();
+    st.SetIterationTime(1e-6 * rig.loop.update());
+    rig.loop.write(serviced);
   }
-  if (controller.state() != ControllerState::Walking) st.SkipWithError("not walking any more");
+  if (rig.controller().state() != ControllerState::Walking) st.SkipWithError("not walking any more");
 }
 BENCHMARK(BM_ControlTick)->UseManualTime()->Iterations(4000);
 

@@ -1,8 +1,7 @@
 // The telemetry hand-off the control tick pays: TelemetryPublisher::push() of an HRP-4-sized
 // record (34 joints) into the publisher's ring (softwalk-sim --lcm-url). Goal: under 1 us.
-#ifdef SOFTWALK_HAVE_TELEMETRY_LOG
 
-#include "telemetry_publisher.hpp"
+#include "softwalk/telemetry/telemetry_publisher.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -93,4 +92,3 @@ BENCHMARK(BM_TelemetryHandoffFullRing);
 
 }  // namespace
 
-#endif  // SOFTWALK_HAVE_TELEMETRY_LOG

@@ -1,6 +1,7 @@
 // Configuration loading: the real files load, and each kind of bad input is rejected with
 // one line that names the file, the key and what was expected.
 #include "softwalk/config.hpp"
+#include "softwalk/sim/scenario.hpp"
 
 #include <gtest/gtest.h>
 
@@ -40,9 +41,10 @@ class ConfigFiles : public ::testing::Test {
   std::vector<std::string> files_;
 };
 
+// Scenario files are read as softwalk-sim reads them: the controller's keys and the world's.
 std::string errorOf(const std::string& path) {
   try {
-    loadScenario(path);
+    sim::loadSimScenario(path);
   } catch (const ConfigError& e) {
     return e.what();
   }
@@ -54,7 +56,7 @@ bool contains(const std::string& s, const std::string& part) {
 }
 
 TEST(Config, RepositoryFilesLoad) {
-  const Scenario s = loadScenario(kConfigDir + "/scenarios/standing.yaml");
+  const sim::SimScenario s = sim::loadSimScenario(kConfigDir + "/scenarios/standing.yaml");
   EXPECT_EQ(s.name, "standing");
   EXPECT_DOUBLE_EQ(s.duration_s, 10.0);
   EXPECT_DOUBLE_EQ(s.timing.control_period_s, 0.005);
@@ -62,6 +64,30 @@ TEST(Config, RepositoryFilesLoad) {
   EXPECT_EQ(s.robot.leg_joints[index(Side::Right)].size(), 6u);
   EXPECT_FALSE(s.robot.half_sitting.empty());
   EXPECT_GT(s.robot.sole.half_length_m, s.robot.sole.half_width_m);
+}
+
+TEST(Config, WorldKeysGoToTheSimulatorAndTheSoleMaterialToBoth) {
+  const sim::SimScenario s = sim::loadSimScenario(kConfigDir + "/scenarios/paper_gravel.yaml");
+  EXPECT_EQ(s.world.terrain, sim::TerrainKind::Gravel);
+  EXPECT_EQ(s.world.sole, sim::SoleKind::SoftPads);
+  EXPECT_EQ(s.soles.kind, SoleKind::Soft);
+  // The controller's stiffness model and the simulated pads are made of the same foam.
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.admittance.elastic.young_modulus_Pa, s.world.soft_sole.young_modulus_Pa);
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.admittance.elastic.thickness_m, s.world.soft_sole.thickness_m);
+  EXPECT_DOUBLE_EQ(s.controller.control_period_s, s.timing.control_period_s);
+  EXPECT_GT(s.world.timestep_s, 0.0);
+}
+
+TEST_F(ConfigFiles, ControllerLoaderAloneRefusesWorldKeys) {
+  // Without the simulator's extension a world key is an unknown key, named with its line.
+  const std::string path = scenario("duration_s: 1\nterrain: {kind: gravel}\n");
+  try {
+    loadScenario(path);
+    FAIL() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_TRUE(contains(e.what(), path + ":4: terrain: unknown key")) << e.what();
+  }
+  EXPECT_EQ(errorOf(path), "");  // the simulator reads it
 }
 
 TEST_F(ConfigFiles, MissingFileNamesThePath) {

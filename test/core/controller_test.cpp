@@ -1,6 +1,7 @@
 // The controller's state machine without a simulator: the posture ramp, standing, and the
 // latched failsafe.
 #include "softwalk/config.hpp"
+#include "softwalk/sim/scenario.hpp"
 #include "softwalk/controller.hpp"
 
 #include <gtest/gtest.h>
@@ -11,7 +12,7 @@ namespace softwalk {
 namespace {
 
 struct Fixture {
-  Scenario scenario = loadScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
+  Scenario scenario = sim::loadSimScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
   KinematicModel model = KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link);
   hal::RobotState state;
   hal::JointCommand command;
@@ -101,6 +102,43 @@ TEST(Controller, TiltTripsALatchedFailsafeWithDampedHold) {
     f.standStill(c.halfSitting(), t);
     c.update(f.state, f.command);
   }
+  EXPECT_EQ(c.state(), ControllerState::Failsafe);
+  EXPECT_EQ(f.command.mode, hal::ServoMode::DampedHold);
+}
+
+TEST(Controller, ComOutsideTheSupportTripsTheFailsafe) {
+  // The tilt limit out of the way: the robot leaning sideways about its soles carries the
+  // estimated COM outside the hull of the feet; beyond safety.com_support_margin_m the
+  // failsafe trips on the COM, not the tilt, and latches the damped hold.
+  Fixture f;
+  ControllerConfig config = f.scenario.controller;
+  config.posture_transition_s = 0.0;
+  config.walk.enabled = false;
+  config.safety.max_tilt_deg = 80.0;
+  Controller c;
+  c.init(f.model, f.scenario.robot, config);
+  int64_t t = 0;
+  auto leanTicks = [&](double roll_deg, int ticks) {
+    for (int k = 0; k < ticks; ++k, t += 5'000'000LL) {
+      f.standStill(c.halfSitting(), t);
+      f.state.imu.orientation_world_imu = Eigen::AngleAxisd(roll_deg * M_PI / 180.0, Eigen::Vector3d::UnitX());
+      c.update(f.state, f.command);
+    }
+  };
+  leanTicks(0.0, 20);
+  ASSERT_EQ(c.state(), ControllerState::Standing);
+  // A small lean keeps the COM over the feet: nothing trips.
+  leanTicks(2.0, 5);
+  ASSERT_EQ(c.state(), ControllerState::Standing) << toString(c.telemetry().safety_event);
+  EXPECT_LE(c.telemetry().com_support_distance_m, 0.0);
+  // 25 degrees: z_c sin(25 deg) ~ 0.3 m sideways, far beyond the feet and the margin.
+  leanTicks(25.0, 1);
+  EXPECT_EQ(c.state(), ControllerState::Failsafe);
+  EXPECT_EQ(c.telemetry().safety_event, SafetyEvent::ComOutsideSupport);
+  EXPECT_GT(c.telemetry().com_support_distance_m, config.safety.com_support_margin_m);
+  EXPECT_LT(c.telemetry().tilt_deg, config.safety.max_tilt_deg);
+  EXPECT_EQ(f.command.mode, hal::ServoMode::DampedHold);
+  leanTicks(0.0, 20);  // latched
   EXPECT_EQ(c.state(), ControllerState::Failsafe);
   EXPECT_EQ(f.command.mode, hal::ServoMode::DampedHold);
 }

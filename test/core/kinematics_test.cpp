@@ -427,7 +427,7 @@ TEST(KinematicModelValidation, RejectsUnsupportedJointsAndBadValues) {
 // --- the real robot ---------------------------------------------------------------
 
 TEST(Hrp4Kinematics, JacobiansMatchFiniteDifferences) {
-  if (!fileExists(kHrp4)) GTEST_SKIP() << kHrp4 << " does not exist yet";
+  ASSERT_TRUE(fileExists(kHrp4)) << kHrp4 << " must be in the tree";
   const KinematicModel model = KinematicModel::fromUrdfFile(kHrp4, "");
   EXPECT_GT(model.numJoints(), 12);
   EXPECT_GT(model.totalMass(), 30.0);

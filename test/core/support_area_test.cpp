@@ -1,6 +1,7 @@
 // The support area of the reference's feet (support_area.hpp), checked against the sole
 // rectangles computed in each sole's own frame, with yawed feet far from the origin; and
 // the controller's use of it (telemetry) and of its model (config() stays the user's).
+#include "softwalk/sim/scenario.hpp"
 #include "softwalk/support_area.hpp"
 
 #include "softwalk/config.hpp"
@@ -181,7 +182,7 @@ TEST(SupportArea, YawOfAHeadingIgnoresPitch) {
 }
 
 struct ControllerFixture {
-  Scenario scenario = loadScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
+  Scenario scenario = sim::loadSimScenario(std::string(SOFTWALK_CONFIG_DIR) + "/scenarios/paper_flat.yaml");
   KinematicModel model = KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link);
   hal::RobotState state;
   hal::JointCommand command;

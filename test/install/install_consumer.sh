@@ -22,7 +22,7 @@ fail() { echo "install_consumer: $*" >&2; exit 1; }
 
 # Layout.
 for f in include/softwalk/kinematics.hpp include/softwalk/hal/types.hpp \
-         include/softwalk/hal/mujoco_hal.hpp include/softwalk/sim/world.hpp \
+         include/softwalk/sim/mujoco_hal.hpp include/softwalk/sim/world.hpp \
          include/softwalk_lcm/robot_state_t.hpp share/java/softwalk_lcmtypes.jar \
          lib/libsoftwalk_core.a lib/libsoftwalk_config.a lib/libsoftwalk_hal_api.a \
          lib/cmake/softwalk/softwalkConfig.cmake lib/cmake/softwalk/softwalkConfigVersion.cmake \

@@ -6,7 +6,7 @@
 #include "softwalk/controller.hpp"
 #include "softwalk/hal/lcm_bridge.hpp"
 #include "softwalk/hal/lcm_hal.hpp"
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 #include "softwalk/kinematics.hpp"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // the whole protocol stack, the servo watchdog's latched timeout hold (a fresh command
 // stream does not resume it), and the e-stop that deactivate() broadcasts.
 #include "servo_emulator.hpp"
-#include "softwalk/config.hpp"
+#include "softwalk/sim/scenario.hpp"
 #include "softwalk/hal/can/can_hal.hpp"
 #include "softwalk/hal/can/servo_settings.hpp"
 #include "softwalk/kinematics.hpp"
@@ -19,12 +19,12 @@ namespace can = hal::can;
 
 struct Stack {
   explicit Stack(const CanLinkNoiseConfig& noise = {}, uint64_t seed = 0) {
-    scenario = loadScenario(SOFTWALK_CONFIG_DIR "/scenarios/standing.yaml");
+    scenario = loadSimScenario(SOFTWALK_CONFIG_DIR "/scenarios/standing.yaml");
     model = std::make_unique<KinematicModel>(
         KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
     hal::MujocoHalOptions mo;
     mo.robot = scenario.robot;
-    mo.world.timestep_s = scenario.timing.physics_step_s;
+    mo.world.timestep_s = scenario.world.timestep_s;
     sim = std::make_unique<hal::MujocoHal>(mo);
     desc.joint_names = model->jointNames();
     desc.ft_sensor_frames = {scenario.robot.ft_sensor_frames.left, scenario.robot.ft_sensor_frames.right};
@@ -75,7 +75,7 @@ struct Stack {
     ASSERT_EQ(host_hal->read(state), hal::HalStatus::Ok) << host_hal->lastError();
   }
 
-  Scenario scenario;
+  SimScenario scenario;
   std::unique_ptr<KinematicModel> model;
   std::unique_ptr<hal::MujocoHal> sim;
   std::unique_ptr<ServoEmulator> emulator;

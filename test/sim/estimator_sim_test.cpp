@@ -18,7 +18,7 @@
 
 #include "softwalk/config.hpp"
 #include "softwalk/controller.hpp"
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>

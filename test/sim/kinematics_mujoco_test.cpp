@@ -285,7 +285,7 @@ void compareWithMujoco(const std::string& urdf_path) {
 TEST(KinematicsVsMujoco, FixtureRobot) { compareWithMujoco(kFixture); }
 
 TEST(KinematicsVsMujoco, Hrp4) {
-  if (!std::ifstream(kHrp4).good()) GTEST_SKIP() << kHrp4 << " does not exist yet";
+  ASSERT_TRUE(std::ifstream(kHrp4).good()) << kHrp4 << " must be in the tree";
   compareWithMujoco(kHrp4);
 }
 

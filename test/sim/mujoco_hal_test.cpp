@@ -2,7 +2,7 @@
 // from the origin and yawed, lockstep timing, determinism, command limits, lifecycle
 // errors, MuJoCo messages never reaching MUJOCO_LOG.TXT. Also measures the real-time
 // factor of standing.
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 
 #include "softwalk/config.hpp"
 
@@ -207,9 +207,9 @@ TEST(MujocoHal, StandingSensorsObeyTheHalConventions) {
   EXPECT_EQ(r.hal.warningCount(), 0) << r.hal.lastWarning();
 }
 
-TEST(MujocoHal, StandingHrp4IfTheRobotIsInTheTree) {
+TEST(MujocoHal, StandingHrp4) {
   const std::string yaml = std::string(SOFTWALK_CONFIG_DIR) + "/robots/hrp4/robot.yaml";
-  if (!std::filesystem::exists(yaml)) GTEST_SKIP() << yaml << " not there yet";
+  ASSERT_TRUE(std::filesystem::exists(yaml)) << yaml << " must be in the tree";
   RobotDescription d;
   try {
     d = loadRobotDescription(yaml);
@@ -483,7 +483,7 @@ TEST(MujocoHal, MessagesFromInsideThePhysicsStep) {
 
 /// Runs `ticks` of standing with the given noise and returns the F/T z force and the first
 /// joint's position as read, per tick.
-std::vector<double> noisyReadings(const SensorNoiseOptions& noise, int ticks, std::vector<double>* truth_fz = nullptr) {
+std::vector<double> noisyReadings(const sim::SensorNoiseOptions& noise, int ticks, std::vector<double>* truth_fz = nullptr) {
   const RobotDescription d = sim::test_robot::description();
   const std::vector<std::string> joints = controllerJointOrder(d);
   MujocoHal hal(MujocoHalOptions{d, {}, 0.1, noise});
@@ -515,7 +515,7 @@ std::vector<double> noisyReadings(const SensorNoiseOptions& noise, int ticks, st
 }
 
 TEST(MujocoHal, SeededSensorNoiseAndBias) {
-  SensorNoiseOptions noise;
+  sim::SensorNoiseOptions noise;
   noise.seed = 42;
   noise.ft_force_std_N = 2.0;
   noise.ft_force_bias_std_N = 5.0;
@@ -528,7 +528,7 @@ TEST(MujocoHal, SeededSensorNoiseAndBias) {
   const std::vector<double> b = noisyReadings(noise, ticks);
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0) << "same seed, other readings";
-  SensorNoiseOptions other = noise;
+  sim::SensorNoiseOptions other = noise;
   other.seed = 43;
   const std::vector<double> c = noisyReadings(other, ticks);
   EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(double)), 0);
@@ -546,7 +546,7 @@ TEST(MujocoHal, SeededSensorNoiseAndBias) {
   EXPECT_LT(std::abs(mean), 4 * noise.ft_force_bias_std_N);
   // Off by default: readings are the physics.
   std::vector<double> truth_off;
-  const std::vector<double> off = noisyReadings(SensorNoiseOptions{}, 50, &truth_off);
+  const std::vector<double> off = noisyReadings(sim::SensorNoiseOptions{}, 50, &truth_off);
   for (int k = 0; k < 50; ++k) EXPECT_EQ(off[3 * static_cast<size_t>(k)], truth_off[static_cast<size_t>(k)]);
 }
 

@@ -9,7 +9,7 @@
 #include "renderer.hpp"
 
 #include "softwalk/config.hpp"
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
@@ -143,7 +143,7 @@ struct Hrp4OnGravel {
   do {                                                                       \
     std::string why_;                                                        \
     if (!fs::exists(std::string(SOFTWALK_CONFIG_DIR) + "/robots/hrp4/robot.yaml")) \
-      GTEST_SKIP() << "no HRP-4 in config/";                                 \
+      FAIL() << "config/robots/hrp4/robot.yaml must be in the tree";         \
     ASSERT_TRUE(robot.start(gravel, why_)) << why_;                               \
   } while (0)
 

@@ -6,7 +6,7 @@
 // 0.4 m up and 0.6 m aside, never touching. Placed away from the origin and yawed, gravity
 // off, loaded through xfrc_applied with a known wrench at the sole frame: every measured
 // stiffness is the pads' and MuJoCo contacts' doing, nothing else.
-#include "softwalk/hal/mujoco_hal.hpp"
+#include "softwalk/sim/mujoco_hal.hpp"
 #include "softwalk/sim/world.hpp"
 
 #include "softwalk/config.hpp"
@@ -416,7 +416,7 @@ Standing standHrp4(const Hrp4& r, const WorldOptions& w, double seconds, Eigen::
 
 TEST(SoftSole, Hrp4StandsOnSoftSolesOnFlatGround) {
   Hrp4 r;
-  if (!loadHrp4(r)) GTEST_SKIP() << "HRP-4 robot description not in the tree";
+  ASSERT_TRUE(loadHrp4(r)) << "the HRP-4 robot description must be in the tree (config/robots/hrp4)";
   WorldOptions w;
   w.sole = SoleKind::SoftPads;
   const Standing s = standHrp4(r, w, 3.0, {0.7, -0.3});
@@ -449,7 +449,7 @@ TEST(SoftSole, Hrp4StandsOnSoftSolesOnFlatGround) {
 
 TEST(SoftSole, Hrp4StandsOnSoftSolesOnGravel) {
   Hrp4 r;
-  if (!loadHrp4(r)) GTEST_SKIP() << "HRP-4 robot description not in the tree";
+  ASSERT_TRUE(loadHrp4(r)) << "the HRP-4 robot description must be in the tree (config/robots/hrp4)";
   WorldOptions w;
   w.sole = SoleKind::SoftPads;
   w.terrain = TerrainKind::Gravel;

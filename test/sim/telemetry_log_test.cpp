@@ -1,17 +1,10 @@
 // The simulator's telemetry log: what is written reads back, byte-for-byte reproducibility,
 // and a reader that refuses truncated, random, foreign and malicious files without
 // crashing or allocating what a length field claims.
-#ifndef SOFTWALK_HAVE_TELEMETRY_LOG
-
-#include <gtest/gtest.h>
-
-TEST(TelemetryLog, NotLinked) {
-  GTEST_SKIP() << "softwalk_sim_tests does not link softwalk_telemetry (sim/telemetry_log.cpp)";
-}
-
-#else
-
-#include "telemetry_log.hpp"
+#include "softwalk/support_area.hpp"
+#include "softwalk/telemetry/telemetry_csv.hpp"
+#include "softwalk/telemetry/telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_reader.hpp"
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -144,6 +137,10 @@ struct Sample {
     est.foot[1].cop_valid = true;
     est.foot[0].contact = true;
     est.base_pose_world = pose(12.5, -7.3, 0.75, 0.1);
+
+    // The support area as the controller computes it at the end of its tick.
+    tel.support_world = supportPolygon(tel.reference.phase, est, metadata().sole);
+    tel.support_box_world = supportBoundingBox(tel.reference.phase, est, metadata().sole);
 
     truth.stamp_ns = kStartNs + (k + 1) * kPeriodNs;
     truth.base_pose_world = pose(12.49, -7.31, 0.74, 0.12);
@@ -668,4 +665,3 @@ TEST(TelemetryLogCsv, OneFilePerChannelWithUnitsAndValues) {
 
 }  // namespace
 
-#endif  // SOFTWALK_HAVE_TELEMETRY_LOG

@@ -1,17 +1,9 @@
 // The live telemetry publisher over memq:// (never multicast): it publishes the same bytes
 // the log writes, honours per-channel decimation, publishes from its thread everything
 // pushed before stop(), and drops-and-counts instead of blocking when its ring is full.
-#ifndef SOFTWALK_HAVE_TELEMETRY_LOG
-
-#include <gtest/gtest.h>
-
-TEST(TelemetryPublisher, NotLinked) {
-  GTEST_SKIP() << "softwalk_sim_tests does not link softwalk_telemetry (sim/telemetry_log.cpp)";
-}
-
-#else
-
-#include "telemetry_publisher.hpp"
+#include "softwalk/telemetry/telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_publisher.hpp"
+#include "softwalk/telemetry/telemetry_reader.hpp"
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -421,4 +413,3 @@ TEST(TelemetryPublisher, StartValidatesItsInputs) {
 
 }  // namespace
 
-#endif  // SOFTWALK_HAVE_TELEMETRY_LOG

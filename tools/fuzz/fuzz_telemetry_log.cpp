@@ -11,7 +11,7 @@
 //                   of softwalk-log-export and softwalk-plot). It must return, whatever
 //                   the bytes, and its counts must add up.
 // Any crash, sanitizer report, uncaught exception, leak or oracle failure is a bug.
-#include "telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_reader.hpp"
 
 #include <algorithm>
 #include <cstdint>

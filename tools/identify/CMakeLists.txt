@@ -1,8 +1,5 @@
 # softwalk-identify: offline identification of T_p and the sole stiffness (NLopt), and the
-# library its tests call. Needs the validating log reader (softwalk_telemetry).
-if(NOT TARGET softwalk_telemetry)
-  return()
-endif()
+# library its tests call. Reads logs with the validating reader (softwalk_telemetry).
 
 # NLopt installs two NLoptConfig.cmake (C and C++); pick the C++ one deliberately and link
 # only it (PLATFORM.md).

@@ -1,6 +1,6 @@
 // Loading a softwalk log for identification, and reading identified parameters back.
 #include "identification.hpp"
-#include "telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_reader.hpp"
 
 #include <yaml-cpp/yaml.h>
 

@@ -6,19 +6,18 @@ add_library(softwalk_robot_rt STATIC realtime.cpp)
 target_include_directories(softwalk_robot_rt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(softwalk_robot_rt PRIVATE softwalk_warnings)
 
-# The runner needs the MuJoCo backend until the lcm and can backends exist (hal_factory.cpp).
-if(NOT TARGET softwalk_hal_mujoco)
-  return()
-endif()
-
-# The runner config reuses the scenario loader's validating YAML reader (core/src/config).
-add_executable(softwalk-robot softwalk_robot_main.cpp runner_config.cpp hal_factory.cpp
-  mujoco_backend.cpp can_backend.cpp lcm_backend.cpp)
-target_include_directories(softwalk-robot PRIVATE ${PROJECT_SOURCE_DIR}/core/src/config)
+# The runner: its config and backend choice here, everything else from the run library.
+# SOFTWALK_ROBOT_MUJOCO=OFF builds it without the simulated desk-test backend (hal.kind
+# mujoco), so that the control PC's binary links no MuJoCo.
+option(SOFTWALK_ROBOT_MUJOCO "softwalk-robot with the MuJoCo desk-test backend" ON)
+add_executable(softwalk-robot softwalk_robot_main.cpp runner.cpp runner_config.cpp hal_factory.cpp)
 target_compile_definitions(softwalk-robot PRIVATE
-  SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}")
-target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_hal_mujoco softwalk_hal_can softwalk_hal_lcm softwalk_telemetry softwalk_sim
-  softwalk_config softwalk_core yaml-cpp CLI11::CLI11 softwalk_warnings)
+  SOFTWALK_VERSION="${PROJECT_VERSION}" SOFTWALK_GIT_HASH="${SOFTWALK_GIT_HASH}"
+  SOFTWALK_ROBOT_HAS_MUJOCO=$<BOOL:${SOFTWALK_ROBOT_MUJOCO}>)
+target_link_libraries(softwalk-robot PRIVATE softwalk_robot_rt softwalk_run CLI11::CLI11 softwalk_warnings)
+if(SOFTWALK_ROBOT_MUJOCO)
+  target_link_libraries(softwalk-robot PRIVATE softwalk_run_sim)
+endif()
 
 include(GNUInstallDirs)
 install(TARGETS softwalk-robot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -26,7 +26,7 @@ RunnerConfig loadRunnerConfig(const std::string& path) {
     root.fail("scenario", "an existing scenario YAML (relative to the runner config)",
               "\"" + scenario + "\" (" + scenario_path + " does not exist)");
   }
-  c.scenario = loadScenario(scenario_path);
+  c.scenario = sim::loadSimScenario(scenario_path);
 
   auto hal = root.child("hal");
   if (!hal.has("kind")) hal.getString("kind");  // throws: missing required key

@@ -5,8 +5,8 @@
 // softwalk::ConfigError whose message is one line, "<file>:<line>: <key>: expected ...".
 #pragma once
 
-#include "softwalk/config.hpp"
-#include "yaml_reader.hpp"
+#include "softwalk/sim/scenario.hpp"
+#include "softwalk/yaml_reader.hpp"
 
 #include <string>
 
@@ -51,7 +51,7 @@ struct TelemetryConfig {
 
 struct RunnerConfig {
   std::string path;           ///< the file it was loaded from
-  Scenario scenario;          ///< robot, controller, walk and timing (scenario: key)
+  sim::SimScenario scenario;  ///< robot, controller, walk, timing and world (scenario: key)
   HalConfig hal;
   RealtimeConfig realtime;
   SafetyConfig safety;

@@ -1,5 +1,6 @@
 // Robot YAML -> RobotDescription (schema: config/robots/hrp4/robot.yaml).
-#include "yaml_reader.hpp"
+#include "softwalk/config.hpp"
+#include "softwalk/yaml_reader.hpp"
 
 #include <cmath>
 

@@ -1,5 +1,6 @@
 // Scenario YAML -> Scenario (schema documented in config/scenarios/README.md).
-#include "yaml_reader.hpp"
+#include "softwalk/config.hpp"
+#include "softwalk/yaml_reader.hpp"
 
 #include <cmath>
 #include <complex>
@@ -68,16 +69,6 @@ void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
 
 }  // namespace
 
-const char* toString(TerrainKind kind) {
-  switch (kind) {
-    case TerrainKind::Flat: return "flat";
-    case TerrainKind::Plank: return "plank";
-    case TerrainKind::Gravel: return "gravel";
-    case TerrainKind::PlankToGravel: return "plank_to_gravel";
-  }
-  return "unknown";
-}
-
 const char* toString(TaskKind kind) {
   switch (kind) {
     case TaskKind::Stand: return "stand";
@@ -94,7 +85,7 @@ const char* toString(SoleKind kind) {
   return "unknown";
 }
 
-Scenario loadScenario(const std::string& path) {
+Scenario loadScenario(const std::string& path, ScenarioExtension* world) {
   auto root = config::YamlReader::loadFile(path);
   Scenario s;
   s.path = path;
@@ -112,105 +103,16 @@ Scenario loadScenario(const std::string& path) {
 
   auto timing = root.optionalChild("timing");
   s.timing.control_period_s = timing.getDouble("control_period_s", 0.005, 1e-4, 0.1);
-  s.timing.physics_step_s = timing.getDouble("physics_step_s", 0.001, 1e-5, 0.01);
-  const double ratio = s.timing.control_period_s / s.timing.physics_step_s;
-  if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {
-    timing.fail("control_period_s", "an integer multiple of timing.physics_step_s",
-                std::to_string(s.timing.control_period_s) + " s with a physics step of " +
-                    std::to_string(s.timing.physics_step_s) + " s");
-  }
+  if (world) world->readTiming(timing, s);
   timing.finish();
-
-  auto terrain = root.optionalChild("terrain");
-  const std::string kind = terrain.getChoice("kind", {"flat", "plank", "gravel", "plank_to_gravel"}, "flat");
-  s.terrain.kind = kind == "plank"             ? TerrainKind::Plank
-                   : kind == "gravel"          ? TerrainKind::Gravel
-                   : kind == "plank_to_gravel" ? TerrainKind::PlankToGravel
-                                               : TerrainKind::Flat;
-  TerrainConfig& t = s.terrain;
-  auto plank = terrain.optionalChild("plank");
-  t.plank_thickness_m = plank.getDouble("thickness_m", t.plank_thickness_m, 0.0, 0.2);
-  t.plank_x_min_m = plank.getDouble("x_min_m", t.plank_x_min_m, -100.0, 100.0);
-  t.plank_x_max_m = plank.getDouble("x_max_m", t.plank_x_max_m, -100.0, 100.0);
-  plank.finish();
-  auto gravel = terrain.optionalChild("gravel");
-  t.gravel_x_min_m = gravel.getDouble("x_min_m", t.gravel_x_min_m, -100.0, 100.0);
-  t.gravel_x_max_m = gravel.getDouble("x_max_m", t.gravel_x_max_m, -100.0, 100.0);
-  t.gravel_y_min_m = gravel.getDouble("y_min_m", t.gravel_y_min_m, -100.0, 100.0);
-  t.gravel_y_max_m = gravel.getDouble("y_max_m", t.gravel_y_max_m, -100.0, 100.0);
-  t.stone_diameter_min_m = gravel.getDouble("stone_diameter_min_m", t.stone_diameter_min_m, 0.002, 0.1);
-  t.stone_diameter_max_m = gravel.getDouble("stone_diameter_max_m", t.stone_diameter_max_m, 0.002, 0.1);
-  if (t.stone_diameter_max_m < t.stone_diameter_min_m) {
-    gravel.fail("stone_diameter_max_m", "a value >= stone_diameter_min_m", std::to_string(t.stone_diameter_max_m));
-  }
-  t.gravel_mean_height_m = gravel.getDouble("mean_height_m", t.gravel_mean_height_m, 0.0, 0.2);
-  t.gravel_top_spread_m = gravel.getDouble("top_spread_m", t.gravel_top_spread_m, 0.0, 0.05);
-  gravel.finish();
-  terrain.finish();
 
   auto soles = root.optionalChild("soles");
   s.soles.kind = soles.getChoice("kind", {"rigid", "soft"}, "rigid") == "soft" ? SoleKind::Soft : SoleKind::Rigid;
   s.soles.young_modulus_Pa = 1e6 * soles.getDouble("young_modulus_MPa", 0.32, 1e-3, 1e3);
   s.soles.poisson_ratio = soles.getDouble("poisson_ratio", 0.31, 0.0, 0.499);
   s.soles.thickness_m = soles.getDouble("thickness_m", 0.03, 1e-3, 0.1);
-  s.soles.pads_x = soles.getInt("pads_x", 8, 1, 40);
-  s.soles.pads_y = soles.getInt("pads_y", 5, 1, 40);
+  if (world) world->readSoles(soles, s);
   soles.finish();
-
-  auto noise = root.optionalChild("sensor_noise");
-  SensorNoiseConfig& n = s.sensor_noise;
-  n.joint_position_std_rad = noise.getDouble("joint_position_std_rad", 0.0, 0.0, 0.1);
-  n.joint_velocity_std_radps = noise.getDouble("joint_velocity_std_radps", 0.0, 0.0, 1.0);
-  n.ft_force_std_N = noise.getDouble("ft_force_std_N", 0.0, 0.0, 100.0);
-  n.ft_torque_std_Nm = noise.getDouble("ft_torque_std_Nm", 0.0, 0.0, 10.0);
-  n.ft_force_bias_std_N = noise.getDouble("ft_force_bias_std_N", 0.0, 0.0, 100.0);
-  n.ft_torque_bias_std_Nm = noise.getDouble("ft_torque_bias_std_Nm", 0.0, 0.0, 10.0);
-  n.imu_gyro_std_radps = noise.getDouble("imu_gyro_std_radps", 0.0, 0.0, 1.0);
-  n.imu_gyro_bias_std_radps = noise.getDouble("imu_gyro_bias_std_radps", 0.0, 0.0, 1.0);
-  n.imu_orientation_std_rad = noise.getDouble("imu_orientation_std_rad", 0.0, 0.0, 0.1);
-  n.imu_accel_std_mps2 = noise.getDouble("imu_accel_std_mps2", 0.0, 0.0, 10.0);
-  noise.finish();
-
-  auto can = root.optionalChild("can");
-  {
-    const std::string default_map = config::resolvePath(config::directoryOf(robot_path), "can_bus.yaml");
-    const std::string map = can.getString("bus_map", "");
-    s.can.bus_map_path = map.empty() ? default_map : config::resolvePath(config::directoryOf(path), map);
-    if (!map.empty() && !config::fileExists(s.can.bus_map_path))
-      can.fail("bus_map", "an existing bus map YAML (relative to the scenario file)", "\"" + map + "\"");
-    auto link = can.optionalChild("noise");
-    s.can.noise.drop_probability = link.getDouble("drop_probability", 0.0, 0.0, 1.0);
-    s.can.noise.corrupt_probability = link.getDouble("corrupt_probability", 0.0, 0.0, 1.0);
-    link.finish();
-    s.can.episode_after_s = can.getDouble("episode_after_s", 1.5, 0.1, 60.0);
-    if (can.has("faults")) {
-      for (auto& f : can.getMappingList("faults")) {
-        CanFaultConfig c;
-        c.kind = f.getChoice("kind", {"drop", "duplicate", "delay", "corrupt_crc", "stuck", "servo_fault",
-                                      "bus_off"}, "");
-        const bool link_fault = c.kind == "drop" || c.kind == "duplicate" || c.kind == "delay" ||
-                                c.kind == "corrupt_crc";
-        if (link_fault) c.direction = f.getChoice("direction", {"command", "feedback", "both"}, "feedback");
-        if (c.kind == "bus_off") {
-          c.bus = f.getString("bus");
-        } else {
-          c.joint = f.getString("joint");
-        }
-        c.at_s = f.getDouble("at_s", 0.0, 3600.0);
-        if (link_fault || c.kind == "bus_off") c.duration_s = f.getDouble("duration_s", 0.0, 0.0, 3600.0);
-        if (c.kind == "delay") c.delay_ticks = f.getInt("delay_ticks", 2, 1, 100);
-        if (c.kind == "servo_fault")
-          c.servo_fault = f.getChoice("fault", {"over_temperature", "driver", "encoder", "supply_voltage"},
-                                      "over_temperature");
-        c.expect_event = f.getString("expect_event", "");
-        c.expect_safe_state = f.getChoice("expect_safe_state",
-                                          {"", "normal", "damped_hold", "zero_torque_damping", "servo_off"}, "");
-        f.finish();
-        s.can.faults.push_back(c);
-      }
-    }
-    can.finish();
-  }
 
   ControllerConfig& cc = s.controller;
   cc.control_period_s = s.timing.control_period_s;
@@ -314,11 +216,7 @@ Scenario loadScenario(const std::string& path) {
     id.finish();
   }
 
-  auto fall = root.optionalChild("fall_detection");
-  s.fall.max_tilt_deg = fall.getDouble("max_tilt_deg", 30.0, 1.0, 90.0);
-  s.fall.min_com_height_m = fall.getDouble("min_com_height_m", 0.45, 0.0, 5.0);
-  fall.finish();
-
+  if (world) world->readTopLevel(root, s);
   root.finish();
   return s;
 }

@@ -1,6 +1,6 @@
 #include "softwalk/hal/can/bus_map.hpp"
 
-#include "yaml_reader.hpp"
+#include "softwalk/yaml_reader.hpp"
 
 #include <map>
 #include <set>

@@ -142,17 +142,7 @@ void LcmBridge::onCommandMessage(const void* data, uint32_t size) {
   // A host configured for another robot hears the bridge's state once per period (no echo):
   // its configure() then says why instead of timing out.
   if (r == Reject::Length || r == Reject::Description) announce_ = true;
-  switch (r) {
-    case Reject::None: break;
-    case Reject::Size: ++counters_.rejected_size; return;
-    case Reject::Fingerprint: ++counters_.rejected_fingerprint; return;
-    case Reject::Length: ++counters_.rejected_length; return;
-    case Reject::Value: ++counters_.rejected_value; return;
-    case Reject::Description: ++counters_.rejected_description; return;
-    case Reject::Duplicate: ++counters_.rejected_duplicate; return;
-    case Reject::Old: ++counters_.rejected_old; return;
-    case Reject::Session: ++counters_.rejected_session; return;
-  }
+  if (lcm_wire::countRejection(r, counters_, &LcmBridgeCounters::rejected_session)) return;
   if (new_session) session_ = rx_.session;
   have_command_ = true;
   counters_.last_command_sequence = rx_.sequence;

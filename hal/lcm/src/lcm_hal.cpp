@@ -295,17 +295,7 @@ void LcmHal::onStateMessage(const void* data, uint32_t size) {
     if (rx_.sequence == counters_.last_state_sequence) r = Reject::Duplicate;
     else if (rx_.sequence < counters_.last_state_sequence) r = Reject::Old;
   }
-  switch (r) {
-    case Reject::None: break;
-    case Reject::Size: ++counters_.rejected_size; return;
-    case Reject::Fingerprint: ++counters_.rejected_fingerprint; return;
-    case Reject::Length: ++counters_.rejected_length; return;
-    case Reject::Value: ++counters_.rejected_value; return;
-    case Reject::Description: ++counters_.rejected_description; return;
-    case Reject::Duplicate: ++counters_.rejected_duplicate; return;
-    case Reject::Old: ++counters_.rejected_old; return;
-    case Reject::Session: ++counters_.ignored_other_session; return;
-  }
+  if (lcm_wire::countRejection(r, counters_, &LcmHalCounters::ignored_other_session)) return;
 
   // Accepted. Swapping keeps both messages sized (vectors exchange their buffers).
   std::swap(rx_, latest_);

@@ -41,6 +41,27 @@ enum class Reject : uint8_t {
   Session,      ///< a valid message from (or echoing) another session
 };
 
+/// Counts a refused message in the counter named after its reason (rejected_size, ...) and
+/// returns true; false for Reject::None. `session` is the counter of Reject::Session (the
+/// host ignores another session's states, the bridge rejects its commands).
+template <class Counters>
+bool countRejection(Reject r, Counters& c, uint64_t Counters::*session) {
+  uint64_t Counters::*field = nullptr;
+  switch (r) {
+    case Reject::None: return false;
+    case Reject::Size: field = &Counters::rejected_size; break;
+    case Reject::Fingerprint: field = &Counters::rejected_fingerprint; break;
+    case Reject::Length: field = &Counters::rejected_length; break;
+    case Reject::Value: field = &Counters::rejected_value; break;
+    case Reject::Description: field = &Counters::rejected_description; break;
+    case Reject::Duplicate: field = &Counters::rejected_duplicate; break;
+    case Reject::Old: field = &Counters::rejected_old; break;
+    case Reject::Session: field = session; break;
+  }
+  ++(c.*field);
+  return true;
+}
+
 inline int64_t readBigEndian64(const uint8_t* p) {
   uint64_t v = 0;
   for (int i = 0; i < 8; ++i) v = (v << 8) | p[i];

@@ -16,7 +16,7 @@
 #include <softwalk/sim/world.hpp>
 // Installed flat headers of the telemetry and renderer libraries, and the lcm-gen types.
 #include "renderer.hpp"
-#include "telemetry_log.hpp"
+#include "softwalk/telemetry/telemetry_log.hpp"
 #endif
 
 #include <cmath>

@@ -1,0 +1,84 @@
+// A validating view of one YAML mapping: every read names its key, checks type and range,
+// and remembers the key so that finish() can reject the keys nobody asked for (typos).
+// Errors are ConfigError with one line: "<file>:<line>: <key.path>: expected <what>, got <what>".
+//
+// The reader of every softwalk YAML file: scenarios and robots (softwalk_config), the CAN
+// bus map (hal/can), the runner's file (tools/robot). Target softwalk_yaml: yaml-cpp only.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace softwalk {
+
+/// A configuration error: one line, "<file>:<line>: <key.path>: expected <what>, got <what>".
+/// Executables print it and exit with code 2.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace softwalk
+
+namespace softwalk::config {
+
+class YamlReader {
+ public:
+  /// Parses a file; a missing file or malformed YAML is a ConfigError. The top level must
+  /// be a mapping.
+  static YamlReader loadFile(const std::string& path);
+
+  YamlReader(YAML::Node node, std::string file, std::string key_prefix);
+
+  bool has(const std::string& key) const;
+
+  double getDouble(const std::string& key, double min, double max);
+  double getDouble(const std::string& key, double fallback, double min, double max);
+  int getInt(const std::string& key, int fallback, int min, int max);
+  bool getBool(const std::string& key, bool fallback);
+  std::string getString(const std::string& key);
+  std::string getString(const std::string& key, const std::string& fallback);
+  /// A string that must be one of `choices`.
+  std::string getChoice(const std::string& key, const std::vector<std::string>& choices,
+                        const std::string& fallback);
+  std::vector<std::string> getStringList(const std::string& key);
+  /// A list of mappings (e.g. footsteps); each element reads as a YamlReader whose keys
+  /// are reported as key[i].name.
+  std::vector<YamlReader> getMappingList(const std::string& key);
+  /// The raw elements of a list, for lists of mixed scalars and sequences (poles).
+  std::vector<YAML::Node> getList(const std::string& key);
+  /// A nested mapping (required or optional: an absent optional one reads as empty).
+  YamlReader child(const std::string& key);
+  YamlReader optionalChild(const std::string& key);
+  /// The keys of this mapping, in file order (for maps keyed by joint name).
+  std::vector<std::string> keys() const;
+
+  /// Rejects keys that were never read. Call when all reads are done.
+  void finish() const;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& expected,
+                         const std::string& got) const;
+  const std::string& file() const { return file_; }
+  std::string keyPath(const std::string& key) const;
+
+ private:
+  YAML::Node at(const std::string& key, bool required);
+  std::string location(const YAML::Node& node) const;
+
+  YAML::Node node_;
+  std::string file_;
+  std::string prefix_;
+  mutable std::set<std::string> used_;
+};
+
+/// The directory part of a path ("" -> ".").
+std::string directoryOf(const std::string& path);
+/// `relative` resolved against `base_dir` unless it is absolute.
+std::string resolvePath(const std::string& base_dir, const std::string& relative);
+bool fileExists(const std::string& path);
+
+}  // namespace softwalk::config

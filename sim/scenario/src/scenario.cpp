@@ -1,0 +1,150 @@
+// Scenario YAML -> SimScenario: the controller's keys through softwalk::loadScenario(), the
+// world's here (schema documented in config/scenarios/README.md).
+#include "softwalk/sim/scenario.hpp"
+
+#include <cmath>
+
+namespace softwalk::sim {
+
+namespace {
+
+class WorldKeys final : public ScenarioExtension {
+ public:
+  explicit WorldKeys(SimScenario& out) : s_(out) {}
+
+  void readTiming(config::YamlReader& timing, const Scenario& so_far) override {
+    s_.world.timestep_s = timing.getDouble("physics_step_s", 0.001, 1e-5, 0.01);
+    const double control = so_far.timing.control_period_s;
+    const double ratio = control / s_.world.timestep_s;
+    if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {
+      timing.fail("control_period_s", "an integer multiple of timing.physics_step_s",
+                  std::to_string(control) + " s with a physics step of " + std::to_string(s_.world.timestep_s) +
+                      " s");
+    }
+  }
+
+  void readSoles(config::YamlReader& soles, const Scenario& so_far) override {
+    // The pads model the material the controller also reads (kind, E, nu, thickness).
+    // Rigid soles keep the default pad options (unused by a rigid foot).
+    const SoleMaterialConfig& m = so_far.soles;
+    const int pads_x = soles.getInt("pads_x", 8, 1, 40);
+    const int pads_y = soles.getInt("pads_y", 5, 1, 40);
+    if (m.kind != softwalk::SoleKind::Soft) return;
+    s_.world.sole = sim::SoleKind::SoftPads;
+    SoftSoleOptions& o = s_.world.soft_sole;
+    o.young_modulus_Pa = m.young_modulus_Pa;
+    o.poisson_ratio = m.poisson_ratio;
+    o.thickness_m = m.thickness_m;
+    o.pads_x = pads_x;
+    o.pads_y = pads_y;
+  }
+
+  void readTopLevel(config::YamlReader& root, const Scenario& so_far) override {
+    readTerrain(root.optionalChild("terrain"));
+    readNoise(root.optionalChild("sensor_noise"));
+    readCan(root.optionalChild("can"), so_far);
+    auto fall = root.optionalChild("fall_detection");
+    s_.fall.max_tilt_deg = fall.getDouble("max_tilt_deg", 30.0, 1.0, 90.0);
+    s_.fall.min_com_height_m = fall.getDouble("min_com_height_m", 0.45, 0.0, 5.0);
+    fall.finish();
+  }
+
+ private:
+  void readTerrain(config::YamlReader terrain) {
+    WorldOptions& w = s_.world;
+    const std::string kind = terrain.getChoice("kind", {"flat", "plank", "gravel", "plank_to_gravel"}, "flat");
+    w.terrain = kind == "plank"             ? TerrainKind::Plank
+                : kind == "gravel"          ? TerrainKind::Gravel
+                : kind == "plank_to_gravel" ? TerrainKind::PlankToGravel
+                                            : TerrainKind::Flat;
+    auto plank = terrain.optionalChild("plank");
+    w.plank.thickness_m = plank.getDouble("thickness_m", w.plank.thickness_m, 0.0, 0.2);
+    w.plank.x_min_m = plank.getDouble("x_min_m", w.plank.x_min_m, -100.0, 100.0);
+    w.plank.x_max_m = plank.getDouble("x_max_m", w.plank.x_max_m, -100.0, 100.0);
+    plank.finish();
+    auto gravel = terrain.optionalChild("gravel");
+    GravelOptions& g = w.gravel;
+    g.x_min_m = gravel.getDouble("x_min_m", g.x_min_m, -100.0, 100.0);
+    g.x_max_m = gravel.getDouble("x_max_m", g.x_max_m, -100.0, 100.0);
+    g.y_min_m = gravel.getDouble("y_min_m", g.y_min_m, -100.0, 100.0);
+    g.y_max_m = gravel.getDouble("y_max_m", g.y_max_m, -100.0, 100.0);
+    g.stone_diameter_min_m = gravel.getDouble("stone_diameter_min_m", g.stone_diameter_min_m, 0.002, 0.1);
+    g.stone_diameter_max_m = gravel.getDouble("stone_diameter_max_m", g.stone_diameter_max_m, 0.002, 0.1);
+    if (g.stone_diameter_max_m < g.stone_diameter_min_m) {
+      gravel.fail("stone_diameter_max_m", "a value >= stone_diameter_min_m", std::to_string(g.stone_diameter_max_m));
+    }
+    g.mean_height_m = gravel.getDouble("mean_height_m", g.mean_height_m, 0.0, 0.2);
+    g.top_spread_m = gravel.getDouble("top_spread_m", g.top_spread_m, 0.0, 0.05);
+    gravel.finish();
+    terrain.finish();
+  }
+
+  void readNoise(config::YamlReader noise) {
+    SensorNoiseOptions& n = s_.sensor_noise;
+    n.joint_position_std_rad = noise.getDouble("joint_position_std_rad", 0.0, 0.0, 0.1);
+    n.joint_velocity_std_radps = noise.getDouble("joint_velocity_std_radps", 0.0, 0.0, 1.0);
+    n.ft_force_std_N = noise.getDouble("ft_force_std_N", 0.0, 0.0, 100.0);
+    n.ft_torque_std_Nm = noise.getDouble("ft_torque_std_Nm", 0.0, 0.0, 10.0);
+    n.ft_force_bias_std_N = noise.getDouble("ft_force_bias_std_N", 0.0, 0.0, 100.0);
+    n.ft_torque_bias_std_Nm = noise.getDouble("ft_torque_bias_std_Nm", 0.0, 0.0, 10.0);
+    n.imu_gyro_std_radps = noise.getDouble("imu_gyro_std_radps", 0.0, 0.0, 1.0);
+    n.imu_gyro_bias_std_radps = noise.getDouble("imu_gyro_bias_std_radps", 0.0, 0.0, 1.0);
+    n.imu_orientation_std_rad = noise.getDouble("imu_orientation_std_rad", 0.0, 0.0, 0.1);
+    n.imu_accel_std_mps2 = noise.getDouble("imu_accel_std_mps2", 0.0, 0.0, 10.0);
+    noise.finish();
+  }
+
+  void readCan(config::YamlReader can, const Scenario& so_far) {
+    CanSimConfig& c = s_.can;
+    const std::string default_map = config::resolvePath(config::directoryOf(so_far.robot_path), "can_bus.yaml");
+    const std::string map = can.getString("bus_map", "");
+    c.bus_map_path = map.empty() ? default_map : config::resolvePath(config::directoryOf(so_far.path), map);
+    if (!map.empty() && !config::fileExists(c.bus_map_path))
+      can.fail("bus_map", "an existing bus map YAML (relative to the scenario file)", "\"" + map + "\"");
+    auto link = can.optionalChild("noise");
+    c.noise.drop_probability = link.getDouble("drop_probability", 0.0, 0.0, 1.0);
+    c.noise.corrupt_probability = link.getDouble("corrupt_probability", 0.0, 0.0, 1.0);
+    link.finish();
+    c.episode_after_s = can.getDouble("episode_after_s", 1.5, 0.1, 60.0);
+    if (can.has("faults")) {
+      for (auto& f : can.getMappingList("faults")) {
+        CanFaultConfig fc;
+        fc.kind = f.getChoice("kind", {"drop", "duplicate", "delay", "corrupt_crc", "stuck", "servo_fault",
+                                       "bus_off"}, "");
+        const bool link_fault = fc.kind == "drop" || fc.kind == "duplicate" || fc.kind == "delay" ||
+                                fc.kind == "corrupt_crc";
+        if (link_fault) fc.direction = f.getChoice("direction", {"command", "feedback", "both"}, "feedback");
+        if (fc.kind == "bus_off") {
+          fc.bus = f.getString("bus");
+        } else {
+          fc.joint = f.getString("joint");
+        }
+        fc.at_s = f.getDouble("at_s", 0.0, 3600.0);
+        if (link_fault || fc.kind == "bus_off") fc.duration_s = f.getDouble("duration_s", 0.0, 0.0, 3600.0);
+        if (fc.kind == "delay") fc.delay_ticks = f.getInt("delay_ticks", 2, 1, 100);
+        if (fc.kind == "servo_fault")
+          fc.servo_fault = f.getChoice("fault", {"over_temperature", "driver", "encoder", "supply_voltage"},
+                                       "over_temperature");
+        fc.expect_event = f.getString("expect_event", "");
+        fc.expect_safe_state = f.getChoice("expect_safe_state",
+                                           {"", "normal", "damped_hold", "zero_torque_damping", "servo_off"}, "");
+        f.finish();
+        c.faults.push_back(fc);
+      }
+    }
+    can.finish();
+  }
+
+  SimScenario& s_;
+};
+
+}  // namespace
+
+SimScenario loadSimScenario(const std::string& path) {
+  SimScenario s;
+  WorldKeys world(s);
+  static_cast<Scenario&>(s) = loadScenario(path, &world);
+  return s;
+}
+
+}  // namespace softwalk::sim

@@ -1,0 +1,771 @@
+// URDF + RobotDescription + WorldOptions -> MJCF (see world.hpp for what the model holds).
+//
+// Modelling choices, and why:
+//   - Bodies are written from urdfdom directly rather than letting MuJoCo import the URDF:
+//     MuJoCo's URDF import fixes the root to the world and fuses fixed-joint links, which
+//     would lose the sole/F-T/IMU frames and the sensor cut between ankle and foot.
+//   - Inertia comes only from the URDF <inertial> (inertiafromgeom="false"): geoms would
+//     otherwise add mass to massless frame links.
+//   - PD servo: HRP-4's servos are PD position servos tau = kp (q* - q) + kd (qd* - qd),
+//     saturated at the joint's effort. One `general` actuator per joint with gain kp and
+//     affine bias [0, -kp, -kd] gives exactly tau = kp ctrl - kp q - kd qd; the HAL writes
+//     ctrl = q* + (kd qd* + tau_ff) / kp, so the whole PD + feed-forward sum is clamped by
+//     one forcerange = URDF effort, as on the real servo. Armature (rotor inertia through
+//     the gear) and viscous damping are joint properties and act in every servo mode.
+//   - Integrator: semi-implicit Euler by default. MuJoCo's Euler treats joint damping
+//     implicitly but actuator forces (the servo's kd) explicitly. Its implicit integrator
+//     treats kd implicitly too but costs about twice as much per step on this model
+//     (it differentiates the whole velocity-dependent force). Both are explicit in the
+//     servo's kp. For m q'' = -kp q - kd q' stepped semi-implicitly with step h, stability
+//     needs 2 b + a < 4 with a = kp h^2 / m, b = kd h / m. The joint's effective inertia is
+//     at least its armature (the link inertia only adds to the mass matrix), so
+//     2 b + a <= 2 with m = armature is a sufficient bound with a factor-2 margin;
+//     buildWorld() rejects Euler for servos outside it (choose Integrator::Implicit or a
+//     smaller step). HRP-4's servos are far inside (2b + a ~ 1.1 for the hips at 1 ms).
+//   - Solver Newton with elliptic friction cones: Newton converges in a few iterations on
+//     the small contact problems of two feet, and elliptic cones are the exact Coulomb
+//     cone (pyramids bias the tangential force). Jacobians "auto": dense for the rigid-sole
+//     robot (nv ~ 40, sparse does not pay), sparse with soft soles (nv ~ 120, every pad a
+//     leaf DOF: about twice as fast as dense).
+//   - Contacts: only foot geoms and the ground take part (contype/conaffinity bits in
+//     world.hpp); every other collision geom is kept for display with contype = conaffinity
+//     = 0. Friction = RobotDescription::sole.friction on both foot and ground (MuJoCo uses
+//     the larger of the two). condim 3: torsional friction emerges from the several contact
+//     points of a flat sole.
+//   - njmax/nconmax are sized from the number of foot geoms (MuJoCo's memory grows with
+//     njmax squared).
+#include "softwalk/sim/world.hpp"
+
+#include <urdf_model/model.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace softwalk::sim {
+
+std::string forceSensorName(const std::string& ft_frame) { return ft_frame + "_force"; }
+std::string torqueSensorName(const std::string& ft_frame) { return ft_frame + "_torque"; }
+std::string imuQuatSensorName(const std::string& imu_frame) { return imu_frame + "_quat"; }
+std::string imuGyroSensorName(const std::string& imu_frame) { return imu_frame + "_gyro"; }
+std::string imuAccelSensorName(const std::string& imu_frame) { return imu_frame + "_accel"; }
+
+namespace {
+
+/// Round-trip exact number formatting, so that the MJCF carries the URDF's values bit for bit.
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.17g", v);
+  return buf;
+}
+
+std::string vec3(double x, double y, double z) { return num(x) + " " + num(y) + " " + num(z); }
+
+std::string xmlEscape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string poseAttributes(const urdf::Pose& p) {
+  const auto& r = p.rotation;
+  return "pos=\"" + vec3(p.position.x, p.position.y, p.position.z) + "\" quat=\"" + num(r.w) +
+         " " + vec3(r.x, r.y, r.z) + "\"";
+}
+
+Eigen::Quaterniond toEigen(const urdf::Rotation& r) { return Eigen::Quaterniond(r.w, r.x, r.y, r.z); }
+
+Eigen::Isometry3d toIsometry(const urdf::Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = toEigen(p.rotation).normalized().toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return t;
+}
+
+std::string poseAttributes(const Eigen::Isometry3d& t) {
+  const Eigen::Quaterniond q(t.linear());
+  return "pos=\"" + vec3(t.translation().x(), t.translation().y(), t.translation().z()) +
+         "\" quat=\"" + num(q.w()) + " " + vec3(q.x(), q.y(), q.z()) + "\"";
+}
+
+// ---- terrain: one emitter per TerrainKind ------------------------------------------------
+
+struct TerrainXml {
+  std::string asset;      ///< inside <asset>
+  std::string worldbody;  ///< inside <worldbody>
+  /// Contact points one foot geom may make with the terrain, per kind of foot geom.
+  int max_contacts_per_box = 0;
+  int max_contacts_per_sphere = 0;
+};
+
+std::string groundContactAttributes(double friction, double timeconst) {
+  return "contype=\"" + std::to_string(kGroundContype) + "\" conaffinity=\"" +
+         std::to_string(kGroundConaffinity) + "\" condim=\"3\" friction=\"" + num(friction) +
+         " 0.005 0.0001\" solref=\"" + num(timeconst) + " 1\"";
+}
+
+bool hasPlank(TerrainKind k) { return k == TerrainKind::Plank || k == TerrainKind::PlankToGravel; }
+bool hasGravel(TerrainKind k) { return k == TerrainKind::Gravel || k == TerrainKind::PlankToGravel; }
+
+void validateTerrain(const WorldOptions& o) {
+  if (!std::isfinite(o.flat.height_m))
+    throw std::invalid_argument("world options: flat.height_m must be finite");
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    if (!(p.thickness_m > 0.0 && p.thickness_m < 0.5 && p.x_max_m > p.x_min_m && p.y_max_m > p.y_min_m))
+      throw std::invalid_argument("world options: plank needs 0 < thickness_m < 0.5 m, x_max_m > "
+                                  "x_min_m and y_max_m > y_min_m");
+  }
+  if (o.terrain == TerrainKind::PlankToGravel &&
+      !(o.plank.x_max_m > o.gravel.x_min_m && o.plank.x_max_m < o.gravel.x_max_m))
+    throw std::invalid_argument("world options: plank_to_gravel needs the plank's front end "
+                                "(plank.x_max_m) inside the gravel patch's x range");
+}
+
+/// Floor (every kind), plank and gravel bed. The floor plane is the geom kGroundGeomName.
+TerrainXml emitTerrain(const WorldOptions& o, const GravelField& gravel, double friction,
+                       double timeconst) {
+  TerrainXml t;
+  t.asset =
+      "    <texture name=\"grid\" type=\"2d\" builtin=\"checker\" rgb1=\".25 .3 .35\" "
+      "rgb2=\".35 .4 .45\" width=\"256\" height=\"256\"/>\n"
+      "    <material name=\"grid\" texture=\"grid\" texrepeat=\"40 40\"/>\n";
+  // A plane collides over its whole extent whatever its size; the size is for display.
+  t.worldbody = "    <geom name=\"" + std::string(kGroundGeomName) +
+                "\" type=\"plane\" size=\"50 50 0.1\" pos=\"0 0 " + num(o.flat.height_m) +
+                "\" material=\"grid\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+  t.max_contacts_per_box = 4;  // box-plane gives at most 4 points
+  t.max_contacts_per_sphere = 1;
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    t.worldbody += "    <geom name=\"" + std::string(kPlankGeomName) + "\" type=\"box\" size=\"" +
+                   vec3(0.5 * (p.x_max_m - p.x_min_m), 0.5 * (p.y_max_m - p.y_min_m), 0.5 * p.thickness_m) +
+                   "\" pos=\"" +
+                   vec3(0.5 * (p.x_max_m + p.x_min_m), 0.5 * (p.y_max_m + p.y_min_m),
+                        o.flat.height_m + 0.5 * p.thickness_m) +
+                   "\" rgba=\"0.6 0.45 0.3 1\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+    t.max_contacts_per_box += 8;  // box-box: up to 8
+    t.max_contacts_per_sphere += 1;
+  }
+  if (hasGravel(o.terrain)) {
+    const double top = *std::max_element(gravel.height_m.begin(), gravel.height_m.end());
+    const double span_x = gravel.cell_x_m * (gravel.ncol - 1);
+    const double span_y = gravel.cell_y_m * (gravel.nrow - 1);
+    // Elevations (normalised to [0, 1], times size[2]) are filled by finishLoadedModel().
+    t.asset += "    <hfield name=\"" + std::string(kGravelHfieldName) + "\" nrow=\"" +
+               std::to_string(gravel.nrow) + "\" ncol=\"" + std::to_string(gravel.ncol) +
+               "\" size=\"" + vec3(0.5 * span_x, 0.5 * span_y, std::max(top, 1e-4)) + " 0.01\"/>\n";
+    t.worldbody += "    <geom name=\"" + std::string(kGravelGeomName) + "\" type=\"hfield\" hfield=\"" +
+                   kGravelHfieldName + "\" pos=\"" +
+                   vec3(gravel.x_min_m + 0.5 * span_x, gravel.y_min_m + 0.5 * span_y, o.flat.height_m) +
+                   "\" rgba=\"0.55 0.52 0.48 1\" " + groundContactAttributes(friction, timeconst) + "/>\n";
+    // Boxes: MuJoCo makes one contact per penetrated triangle prism, up to mjMAXCONPAIR
+    // per pair. Spheres: installSphereHfieldCollision() makes at most 2.
+    t.max_contacts_per_box += mjMAXCONPAIR;
+    t.max_contacts_per_sphere += 2;
+  }
+  return t;
+}
+
+// ---- robot ---------------------------------------------------------------------------
+
+class RobotWriter {
+ public:
+  RobotWriter(const urdf::ModelInterface& model, const RobotDescription& desc,
+              const WorldOptions& options, std::string urdf_name, double contact_timeconst)
+      : model_(model),
+        desc_(desc),
+        options_(options),
+        urdf_name_(std::move(urdf_name)),
+        contact_timeconst_(contact_timeconst) {}
+
+  void validateAndClassify() {
+    const auto root = model_.getRoot();
+    if (!root) throw std::invalid_argument(urdf_name_ + ": URDF has no root link");
+    root_name_ = root->name;
+    auto require_link = [&](const std::string& frame, const char* what) {
+      if (frame.empty())
+        throw std::invalid_argument(std::string("robot description: ") + what + " is empty");
+      if (!model_.getLink(frame))
+        throw std::invalid_argument(urdf_name_ + ": no link named \"" + frame + "\" (the " +
+                                    what + " of the robot description)");
+    };
+    require_link(desc_.base_link, "base_link");
+    require_link(desc_.imu_frame, "imu frame");
+    for (Side s : kSides) {
+      require_link(desc_.sole_frames[s], s == Side::Left ? "left sole frame" : "right sole frame");
+      require_link(desc_.ft_sensor_frames[s],
+                   s == Side::Left ? "left F/T sensor frame" : "right F/T sensor frame");
+      // MuJoCo's force/torque sensor measures the interaction between the body carrying
+      // the site and its parent, i.e. the load of that body's subtree. The F/T frame is
+      // either the first link of the foot side (the sole in its subtree) or a frame fixed
+      // on the foot. The sensor body is the F/T frame's link or its nearest ancestor
+      // through fixed joints whose subtree holds the sole.
+      const std::string& ft = desc_.ft_sensor_frames[s];
+      std::string body = ft;
+      Eigen::Isometry3d body_to_frame = Eigen::Isometry3d::Identity();
+      while (!isInSubtree(desc_.sole_frames[s], body)) {
+        const auto link = model_.getLink(body);
+        const auto pj = link ? link->parent_joint : nullptr;
+        if (!pj || pj->type != urdf::Joint::FIXED)
+          throw std::invalid_argument(urdf_name_ + ": F/T sensor frame \"" + ft +
+                                      "\" is neither above sole frame \"" + desc_.sole_frames[s] +
+                                      "\" nor fixed to a link above it; the sensor must cut the "
+                                      "leg between ankle and sole");
+        body_to_frame = toIsometry(pj->parent_to_joint_origin_transform) * body_to_frame;
+        body = pj->parent_link_name;
+      }
+      const auto k = static_cast<size_t>(index(s));
+      sensor_body_[k] = body;
+      sensor_site_pose_[k] = body_to_frame;
+      collectSubtree(body, foot_links_[k]);
+    }
+    for (Side s : kSides)
+      for (const auto& l : foot_links_[static_cast<size_t>(index(s))])
+        if (foot_links_[static_cast<size_t>(index(other(s)))].count(l))
+          throw std::invalid_argument(urdf_name_ + ": link \"" + l +
+                                      "\" is below both F/T sensor frames");
+    if (options_.sole == SoleKind::SoftPads) classifySoftSoles();
+    for (const auto& [joint, servo] : desc_.servo_overrides) {
+      (void)servo;
+      const auto j = model_.getJoint(joint);
+      if (!j || j->type == urdf::Joint::FIXED)
+        throw std::invalid_argument("robot description: servo override for \"" + joint +
+                                    "\", which is not an actuated joint of " + urdf_name_);
+    }
+  }
+
+  std::string writeBodies(WorldModel& out) {
+    std::string xml;
+    writeLink(*model_.getRoot(), nullptr, 2, xml, out);
+    for (Side s : kSides)
+      if (foot_geoms_[static_cast<size_t>(index(s))] == 0)
+        throw std::invalid_argument(
+            urdf_name_ + ": no box, sphere or cylinder collision geometry below F/T frame \"" +
+            desc_.ft_sensor_frames[s] + "\"; the " + toString(s) + " foot cannot touch the ground");
+    return xml;
+  }
+
+  std::string writeActuators(const WorldModel& out) const {
+    std::string xml;
+    for (const auto& j : out.joints) {
+      const double kp = j.servo.kp_Nm_per_rad;
+      const double kd = j.servo.kd_Nms_per_rad;
+      xml += "    <general name=\"" + xmlEscape(j.name) + "\" joint=\"" + xmlEscape(j.name) +
+             "\" gaintype=\"fixed\" gainprm=\"" + num(kp) + "\" biastype=\"affine\" biasprm=\"0 " +
+             num(-kp) + " " + num(-kd) + "\" ctrllimited=\"false\"";
+      if (j.effort_limit_Nm > 0.0)
+        xml += " forcelimited=\"true\" forcerange=\"" + num(-j.effort_limit_Nm) + " " +
+               num(j.effort_limit_Nm) + "\"";
+      else
+        xml += " forcelimited=\"false\"";
+      xml += "/>\n";
+    }
+    return xml;
+  }
+
+  int footGeomCount() const { return foot_geoms_[0] + foot_geoms_[1]; }
+  int footBoxCount() const { return foot_boxes_; }
+  int padCount() const { return pad_count_; }
+  const std::vector<SolePad>& pads(Side s) const { return pads_[static_cast<size_t>(index(s))]; }
+  int limitedJointCount() const { return limited_joints_; }
+  const std::string& rootName() const { return root_name_; }
+  const std::string& sensorBody(Side s) const { return sensor_body_[static_cast<size_t>(index(s))]; }
+  double subtreeMass(const std::string& link) const {
+    double m = 0.0;
+    std::set<std::string> links;
+    collectSubtree(link, links);
+    for (const auto& l : links) {
+      const auto lk = model_.getLink(l);
+      if (lk && lk->inertial) m += lk->inertial->mass;
+    }
+    return m;
+  }
+
+ private:
+  bool isInSubtree(const std::string& link, const std::string& ancestor) const {
+    for (auto l = model_.getLink(link); l; l = l->getParent())
+      if (l->name == ancestor) return true;
+    return false;
+  }
+
+  void collectSubtree(const std::string& link, std::set<std::string>& out) const {
+    out.insert(link);
+    const auto l = model_.getLink(link);
+    if (!l) return;
+    for (const auto& c : l->child_links)
+      if (c) collectSubtree(c->name, out);
+  }
+
+  /// SoleKind::SoftPads: the pad layout of each sole, and the foot link that gives up the
+  /// pads' mass (the nearest link with mass at or above the sole frame, below the sensor).
+  void classifySoftSoles() {
+    const SoftSoleOptions& so = options_.soft_sole;
+    for (Side s : kSides) {
+      const auto k = static_cast<size_t>(index(s));
+      pads_[k] = layoutSolePads(desc_.sole, so);
+      const double dx = 2.0 * desc_.sole.half_length_m / so.pads_x;
+      const double dy = 2.0 * desc_.sole.half_width_m / so.pads_y;
+      pad_radius_ = so.pad_radius_m > 0.0 ? so.pad_radius_m : 0.4 * std::min(dx, dy);
+      if (!(pad_radius_ <= so.thickness_m))
+        throw std::invalid_argument("world options: soft_sole.pad_radius_m must not exceed the "
+                                    "sole thickness");
+      Eigen::Isometry3d foot_to_sole = Eigen::Isometry3d::Identity();
+      std::string link = desc_.sole_frames[s];
+      for (;;) {
+        const auto l = model_.getLink(link);
+        if (l->inertial && l->inertial->mass > 0.0) break;
+        const auto pj = l->parent_joint;
+        if (!pj || pj->type != urdf::Joint::FIXED || !foot_links_[k].count(pj->parent_link_name))
+          throw std::invalid_argument(urdf_name_ + ": no link with mass fixed above sole frame \"" +
+                                      desc_.sole_frames[s] + "\" below its F/T sensor to carry the "
+                                      "soft sole's pads");
+        foot_to_sole = toIsometry(pj->parent_to_joint_origin_transform) * foot_to_sole;
+        link = pj->parent_link_name;
+      }
+      const double foot_mass = model_.getLink(link)->inertial->mass;
+      if (!(so.pads_mass_kg < 0.5 * foot_mass))
+        throw std::invalid_argument("world options: soft_sole.pads_mass_kg (" + num(so.pads_mass_kg) +
+                                    " kg) must be less than half the mass of foot link \"" + link +
+                                    "\" (" + num(foot_mass) + " kg), which gives it up");
+      Eigen::Vector3d centroid_sole = Eigen::Vector3d::Zero();
+      for (const SolePad& p : pads_[k]) centroid_sole += Eigen::Vector3d(p.x_m, p.y_m, 0.0);
+      centroid_sole /= static_cast<double>(pads_[k].size());
+      centroid_sole.z() = -(so.thickness_m - pad_radius_);
+      MassTransfer& t = mass_transfer_[link];
+      t.mass_kg += so.pads_mass_kg;
+      t.moment_kgm += so.pads_mass_kg * (foot_to_sole * centroid_sole);
+    }
+  }
+
+  /// Pad bodies under a sole frame's body (SoleKind::SoftPads).
+  void writePads(Side s, const std::string& ind, std::string& xml) {
+    const auto k = static_cast<size_t>(index(s));
+    const SoftSoleOptions& so = options_.soft_sole;
+    const SoleModel sm = computeSoleModel(desc_.sole, so, pads_[k], options_.timestep_s);
+    const double r = pad_radius_;
+    const double h = so.thickness_m;
+    const double timeconst = so.contact_timeconst_s > 0.0
+                                 ? std::max(so.contact_timeconst_s, 2.0 * options_.timestep_s)
+                                 : 2.0 * options_.timestep_s;
+    const double inertia = 0.4 * sm.pad_mass_kg * r * r;  // solid sphere
+    const std::string& sole = desc_.sole_frames[s];
+    int n = 0;
+    for (SolePad& p : pads_[k]) {
+      const std::string base = sole + "_pad" + std::to_string(n++);
+      if (model_.getLink(base))
+        throw std::invalid_argument(urdf_name_ + ": link name \"" + base +
+                                    "\" is taken; the soft sole needs it for a pad");
+      p.body = base;
+      p.joint = base;
+      p.geom = base;
+      // Unloaded, the sphere's lowest point is h below the sole frame; the slide axis is
+      // the sole normal, q > 0 pushes the pad up into the foam (compression).
+      xml += ind + "<body name=\"" + xmlEscape(base) + "\" pos=\"" + vec3(p.x_m, p.y_m, -(h - r)) + "\">\n";
+      xml += ind + "  <inertial pos=\"0 0 0\" mass=\"" + num(sm.pad_mass_kg) + "\" diaginertia=\"" +
+             vec3(inertia, inertia, inertia) + "\"/>\n";
+      xml += ind + "  <joint name=\"" + xmlEscape(base) + "\" type=\"slide\" axis=\"0 0 1\" stiffness=\"" +
+             num(p.stiffness_N_per_m) + "\" springref=\"0\" damping=\"" + num(p.damping_Ns_per_m) +
+             "\" armature=\"" + num(sm.pad_armature_kg) + "\" limited=\"true\" range=\"" +
+             num(-0.25 * h) + " " + num(0.8 * h) + "\"/>\n";
+      xml += ind + "  <geom name=\"" + xmlEscape(base) + "\" type=\"sphere\" size=\"" + num(r) +
+             "\" contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
+             std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
+             num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(timeconst) +
+             " 1\" solimp=\"" + num(so.contact_impedance) + " " + num(so.contact_impedance) +
+             " 0.001 0.5 2\" rgba=\"0.2 0.6 0.3 1\"/>\n";
+      xml += ind + "</body>\n";
+      ++foot_geoms_[k];
+      ++pad_count_;
+    }
+  }
+
+  bool isDisplacedSensorFrame(const std::string& link) const {
+    for (size_t k = 0; k < 2; ++k)
+      if (link == desc_.ft_sensor_frames[kSides[k]] && sensor_body_[k] != link) return true;
+    return false;
+  }
+
+  int footSide(const std::string& link) const {
+    for (Side s : kSides)
+      if (foot_links_[static_cast<size_t>(index(s))].count(link)) return index(s);
+    return -1;
+  }
+
+  void writeLink(const urdf::Link& link, const urdf::Joint* parent_joint, int depth,
+                 std::string& xml, WorldModel& out) {
+    const std::string ind(static_cast<size_t>(2 * depth), ' ');
+    const std::string name = xmlEscape(link.name);
+    xml += ind + "<body name=\"" + name + "\"";
+    if (parent_joint) xml += " " + poseAttributes(parent_joint->parent_to_joint_origin_transform);
+    xml += ">\n";
+    out.frames.push_back(link.name);
+
+    if (!parent_joint) {
+      xml += ind + "  <freejoint name=\"" + name + "_free\"/>\n";
+    } else {
+      writeJoint(*parent_joint, ind + "  ", xml, out);
+    }
+
+    if (link.inertial && link.inertial->mass > 0.0) {
+      const auto& in = *link.inertial;
+      out.total_mass_kg += in.mass;
+      Eigen::Matrix3d inertia_com;
+      inertia_com << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      // URDF gives the tensor in the inertial frame; MJCF fullinertia is in the body frame.
+      const Eigen::Matrix3d r = toEigen(in.origin.rotation).toRotationMatrix();
+      Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
+      double mass = in.mass;
+      Eigen::Vector3d com(in.origin.position.x, in.origin.position.y, in.origin.position.z);
+      const auto transfer = mass_transfer_.find(link.name);
+      if (transfer != mass_transfer_.end()) {
+        // The soft sole's pads are part of the foot's URDF mass: the foot keeps the rest,
+        // with its COM moved so that foot + unloaded pads have the URDF's COM, and its
+        // inertia scaled with its mass (the pads' own inertia is negligible).
+        const double rest = mass - transfer->second.mass_kg;
+        com = (mass * com - transfer->second.moment_kgm) / rest;
+        i_body *= rest / mass;
+        mass = rest;
+      }
+      xml += ind + "  <inertial pos=\"" + vec3(com.x(), com.y(), com.z()) +
+             "\" mass=\"" + num(mass) + "\" fullinertia=\"" +
+             vec3(i_body(0, 0), i_body(1, 1), i_body(2, 2)) + " " +
+             vec3(i_body(0, 1), i_body(0, 2), i_body(1, 2)) + "\"/>\n";
+    }
+
+    // Every link frame as a site: sensors attach to sites, and the HAL finds frames by name.
+    // (An F/T frame fixed on the foot sits on the sensor body instead, see below.)
+    if (!isDisplacedSensorFrame(link.name))
+      xml += ind + "  <site name=\"" + name + "\" size=\"0.005\" rgba=\"1 0.5 0 0.5\"/>\n";
+    for (size_t k = 0; k < 2; ++k)
+      if (link.name == sensor_body_[k] && sensor_body_[k] != desc_.ft_sensor_frames[kSides[k]])
+        xml += ind + "  <site name=\"" + xmlEscape(desc_.ft_sensor_frames[kSides[k]]) + "\" " +
+               poseAttributes(sensor_site_pose_[k]) + " size=\"0.005\" rgba=\"1 0.5 0 0.5\"/>\n";
+
+    const int side = footSide(link.name);
+    int geom_index = 0;
+    for (const auto& col : link.collision_array) {
+      if (!col || !col->geometry) continue;
+      std::string type_and_size;
+      switch (col->geometry->type) {
+        case urdf::Geometry::BOX: {
+          const auto& b = dynamic_cast<const urdf::Box&>(*col->geometry);
+          type_and_size = "type=\"box\" size=\"" + vec3(b.dim.x / 2, b.dim.y / 2, b.dim.z / 2) + "\"";
+          break;
+        }
+        case urdf::Geometry::SPHERE: {
+          const auto& s = dynamic_cast<const urdf::Sphere&>(*col->geometry);
+          type_and_size = "type=\"sphere\" size=\"" + num(s.radius) + "\"";
+          break;
+        }
+        case urdf::Geometry::CYLINDER: {
+          const auto& c = dynamic_cast<const urdf::Cylinder&>(*col->geometry);
+          type_and_size = "type=\"cylinder\" size=\"" + num(c.radius) + " " + num(c.length / 2) + "\"";
+          break;
+        }
+        default:
+          continue;  // meshes need files and never touch the ground here: not simulated
+      }
+      xml += ind + "  <geom name=\"" + name + "_collision" + std::to_string(geom_index++) + "\" " +
+             type_and_size + " " + poseAttributes(col->origin);
+      if (side >= 0 && options_.sole == SoleKind::RigidFootBox) {
+        ++foot_geoms_[static_cast<size_t>(side)];
+        if (col->geometry->type == urdf::Geometry::BOX) ++foot_boxes_;
+        xml += " contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
+               std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
+               num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(contact_timeconst_) +
+               " 1\" rgba=\"0.8 0.3 0.3 1\"";
+      } else {
+        xml += " contype=\"0\" conaffinity=\"0\" group=\"1\" rgba=\"0.7 0.7 0.75 1\"";
+      }
+      xml += "/>\n";
+    }
+
+    if (options_.sole == SoleKind::SoftPads)
+      for (Side s : kSides)
+        if (link.name == desc_.sole_frames[s]) writePads(s, ind + "  ", xml);
+
+    for (const auto& cj : link.child_joints) {
+      const auto child = model_.getLink(cj->child_link_name);
+      writeLink(*child, cj.get(), depth + 1, xml, out);
+    }
+    xml += ind + "</body>\n";
+  }
+
+  void writeJoint(const urdf::Joint& j, const std::string& ind, std::string& xml, WorldModel& out) {
+    const char* type = nullptr;
+    switch (j.type) {
+      case urdf::Joint::FIXED: return;  // welded body, no DOF
+      case urdf::Joint::REVOLUTE:
+      case urdf::Joint::CONTINUOUS: type = "hinge"; break;
+      case urdf::Joint::PRISMATIC: type = "slide"; break;
+      default:
+        throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name +
+                                    "\" is floating or planar; only fixed, revolute, continuous "
+                                    "and prismatic joints are supported below the root");
+    }
+    Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+    if (axis.norm() < 1e-9)
+      throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name + "\" has a zero axis");
+    axis.normalize();
+
+    ActuatedJoint a;
+    a.name = j.name;
+    a.servo = desc_.servoFor(j.name);
+    if (!(a.servo.kp_Nm_per_rad > 0.0))
+      throw std::invalid_argument("robot description: servo kp of joint \"" + j.name +
+                                  "\" must be > 0 (position servo)");
+    if (options_.integrator == Integrator::Euler) {
+      const double m = a.servo.armature_kgm2;
+      const double h = options_.timestep_s;
+      const double bound = m > 0.0 ? 2.0 * a.servo.kd_Nms_per_rad * h / m + a.servo.kp_Nm_per_rad * h * h / m
+                                   : std::numeric_limits<double>::infinity();
+      if (!(bound <= 2.0))
+        throw std::invalid_argument(
+            "robot description: servo of joint \"" + j.name + "\" (kp " + num(a.servo.kp_Nm_per_rad) +
+            ", kd " + num(a.servo.kd_Nms_per_rad) + ", armature " + num(m) +
+            ") is not stable under the Euler integrator at a " + num(h) +
+            " s step: need 2 kd h / armature + kp h^2 / armature <= 2, got " + num(bound) +
+            "; raise the armature, lower the gains or the step, or use Integrator::Implicit");
+    }
+    if (j.limits) {
+      a.effort_limit_Nm = j.limits->effort;
+      a.velocity_limit_radps = j.limits->velocity;
+      if (j.type != urdf::Joint::CONTINUOUS) {
+        if (!(j.limits->lower < j.limits->upper))
+          throw std::invalid_argument(urdf_name_ + ": joint \"" + j.name +
+                                      "\" has lower limit >= upper limit");
+        a.position_limited = true;
+        a.lower_rad = j.limits->lower;
+        a.upper_rad = j.limits->upper;
+      }
+    }
+    xml += ind + "<joint name=\"" + xmlEscape(j.name) + "\" type=\"" + type + "\" axis=\"" +
+           vec3(axis.x(), axis.y(), axis.z()) + "\" armature=\"" + num(a.servo.armature_kgm2) +
+           "\" damping=\"" + num(a.servo.damping_Nms_per_rad) + "\"";
+    if (a.position_limited) {
+      // Mechanical stops: MuJoCo joint-limit constraints.
+      xml += " limited=\"true\" range=\"" + num(a.lower_rad) + " " + num(a.upper_rad) + "\"";
+      ++limited_joints_;
+    } else {
+      xml += " limited=\"false\"";
+    }
+    xml += "/>\n";
+    out.joints.push_back(std::move(a));
+  }
+
+  const urdf::ModelInterface& model_;
+  const RobotDescription& desc_;
+  const WorldOptions& options_;
+  std::string urdf_name_;
+  double contact_timeconst_;
+  std::string root_name_;
+  std::array<std::set<std::string>, 2> foot_links_;
+  std::array<std::string, 2> sensor_body_;
+  std::array<Eigen::Isometry3d, 2> sensor_site_pose_{
+      {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()}};
+  std::array<int, 2> foot_geoms_{{0, 0}};
+  int foot_boxes_ = 0;
+  int limited_joints_ = 0;
+  struct MassTransfer {
+    double mass_kg = 0.0;
+    Eigen::Vector3d moment_kgm = Eigen::Vector3d::Zero();  ///< mass * COM in the link frame
+  };
+  std::map<std::string, MassTransfer> mass_transfer_;  ///< foot link -> pads' mass it gives up
+  std::array<std::vector<SolePad>, 2> pads_;
+  double pad_radius_ = 0.0;
+  int pad_count_ = 0;
+};
+
+void validateOptions(const WorldOptions& o) {
+  if (!(o.timestep_s > 0.0 && o.timestep_s <= 0.01))
+    throw std::invalid_argument("world options: timestep_s must be in (0, 0.01] s, got " +
+                                num(o.timestep_s));
+  if (!(o.gravity_mps2 >= 0.0 && o.gravity_mps2 < 100.0))
+    throw std::invalid_argument("world options: gravity_mps2 must be in [0, 100), got " +
+                                num(o.gravity_mps2));
+  if (!(o.rigid_contact_timeconst_s > 0.0))
+    throw std::invalid_argument("world options: rigid_contact_timeconst_s must be > 0");
+  if (o.solver_iterations < 1 || o.solver_iterations > 1000)
+    throw std::invalid_argument("world options: solver_iterations must be in [1, 1000]");
+}
+
+}  // namespace
+
+WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,
+                                    const RobotDescription& desc, const WorldOptions& options) {
+  validateOptions(options);
+  validateTerrain(options);
+  if (!(desc.sole.friction > 0.0))
+    throw std::invalid_argument("robot description: sole.friction must be > 0");
+  const auto model = urdf::parseURDF(urdf_xml);
+  if (!model) throw std::invalid_argument(urdf_name + ": not a valid URDF (urdfdom rejected it)");
+
+  // MuJoCo requires solref time constants of at least two steps to stay stable.
+  const double timeconst = std::max(options.rigid_contact_timeconst_s, 2.0 * options.timestep_s);
+
+  RobotWriter writer(*model, desc, options, urdf_name, timeconst);
+  writer.validateAndClassify();
+
+  WorldModel out;
+  out.options = options;
+  out.root_body = writer.rootName();
+  const std::string bodies = writer.writeBodies(out);
+  for (Side s : kSides) {
+    const auto k = static_cast<size_t>(index(s));
+    out.ft_sensor_body[k] = writer.sensorBody(s);
+    out.mass_below_ft_kg[k] = writer.subtreeMass(out.ft_sensor_body[k]);
+  }
+  if (options.sole == SoleKind::SoftPads)
+    for (Side s : kSides) {
+      const auto k = static_cast<size_t>(index(s));
+      out.sole_pads[k] = writer.pads(s);
+      out.sole_model[k] = computeSoleModel(desc.sole, options.soft_sole, out.sole_pads[k], options.timestep_s);
+      out.sole_thickness_m[k] = options.soft_sole.thickness_m;
+    }
+  if (hasGravel(options.terrain)) {
+    out.gravel = generateGravel(options.gravel);
+    if (options.terrain == TerrainKind::PlankToGravel)
+      // Under the board the bed is the floor (the board covers it): no stone pokes through.
+      for (int row = 0; row < out.gravel.nrow; ++row)
+        for (int col = 0; col < out.gravel.ncol; ++col)
+          if (out.gravel.x_min_m + col * out.gravel.cell_x_m < options.plank.x_max_m)
+            out.gravel.height_m[static_cast<size_t>(row) * static_cast<size_t>(out.gravel.ncol) +
+                                static_cast<size_t>(col)] = 0.0;
+  }
+  const TerrainXml terrain = emitTerrain(options, out.gravel, desc.sole.friction, timeconst);
+
+  // Contacts: every foot geom at its worst against the terrain (boxes: the rigid foot,
+  // spheres: the pads), both feet down.
+  const int foot_spheres = writer.footGeomCount() - writer.footBoxCount();
+  out.nconmax = std::max(16, writer.footBoxCount() * terrain.max_contacts_per_box +
+                                 foot_spheres * terrain.max_contacts_per_sphere);
+  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit (servo
+  // joints and pad travel stops); margin.
+  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + writer.padCount() + 32;
+
+  std::ostringstream x;
+  x << "<mujoco model=\"" << xmlEscape(desc.name.empty() ? "robot" : desc.name) << "\">\n"
+    << "  <compiler angle=\"radian\" inertiafromgeom=\"false\" fusestatic=\"false\" "
+       "discardvisual=\"false\"/>\n"
+    << "  <option timestep=\"" << num(options.timestep_s) << "\" gravity=\"0 0 "
+    << num(-options.gravity_mps2)
+    << "\" integrator=\""
+    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"auto\" "
+       "iterations=\""
+    << options.solver_iterations << "\" tolerance=\"1e-10\"/>\n"
+    << "  <size njmax=\"" << out.njmax << "\" nconmax=\"" << out.nconmax << "\"/>\n"
+    << "  <visual><global offwidth=\"1280\" offheight=\"720\"/></visual>\n"
+    << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
+    << "  <asset>\n"
+    << terrain.asset << "  </asset>\n"
+    << "  <worldbody>\n"
+    << "    <light name=\"sun\" directional=\"true\" pos=\"0 0 5\" dir=\"0 0.3 -1\"/>\n"
+    << terrain.worldbody << bodies << "  </worldbody>\n"
+    << "  <actuator>\n"
+    << writer.writeActuators(out) << "  </actuator>\n"
+    << "  <sensor>\n";
+  for (Side s : kSides) {
+    const std::string ft = xmlEscape(desc.ft_sensor_frames[s]);
+    x << "    <force name=\"" << xmlEscape(forceSensorName(desc.ft_sensor_frames[s]))
+      << "\" site=\"" << ft << "\"/>\n"
+      << "    <torque name=\"" << xmlEscape(torqueSensorName(desc.ft_sensor_frames[s]))
+      << "\" site=\"" << ft << "\"/>\n";
+  }
+  const std::string imu = xmlEscape(desc.imu_frame);
+  x << "    <framequat name=\"" << xmlEscape(imuQuatSensorName(desc.imu_frame))
+    << "\" objtype=\"site\" objname=\"" << imu << "\"/>\n"
+    << "    <gyro name=\"" << xmlEscape(imuGyroSensorName(desc.imu_frame)) << "\" site=\"" << imu
+    << "\"/>\n"
+    << "    <accelerometer name=\"" << xmlEscape(imuAccelSensorName(desc.imu_frame))
+    << "\" site=\"" << imu << "\"/>\n"
+    << "    <subtreecom name=\"" << kComPosSensorName << "\" body=\"" << xmlEscape(out.root_body)
+    << "\"/>\n"
+    << "    <subtreelinvel name=\"" << kComVelSensorName << "\" body=\""
+    << xmlEscape(out.root_body) << "\"/>\n"
+    << "  </sensor>\n"
+    << "</mujoco>\n";
+  out.mjcf = x.str();
+  return out;
+}
+
+void finishLoadedModel(const WorldModel& world, mjModel* model) {
+  if (!model) throw std::runtime_error("world: no model to finish");
+  if (model->nu != static_cast<int>(world.joints.size()))
+    throw std::runtime_error("world: loaded model has " + std::to_string(model->nu) +
+                             " actuators, the world describes " + std::to_string(world.joints.size()));
+  for (size_t a = 0; a < world.joints.size(); ++a) {
+    const char* name = mj_id2name(model, mjOBJ_ACTUATOR, static_cast<int>(a));
+    const int joint = mj_name2id(model, mjOBJ_JOINT, world.joints[a].name.c_str());
+    if (!name || world.joints[a].name != name || joint < 0 ||
+        model->actuator_trnid[2 * a] != joint)
+      throw std::runtime_error("world: actuator " + std::to_string(a) + " of the loaded model is not the servo of joint \"" +
+                               world.joints[a].name + "\"");
+  }
+  if (mj_name2id(model, mjOBJ_GEOM, kGroundGeomName) < 0)
+    throw std::runtime_error("world: loaded model has no ground geom");
+  for (Side s : kSides)
+    for (const SolePad& p : world.sole_pads[static_cast<size_t>(index(s))])
+      if (mj_name2id(model, mjOBJ_JOINT, p.joint.c_str()) < 0 ||
+          mj_name2id(model, mjOBJ_GEOM, p.geom.c_str()) < 0)
+        throw std::runtime_error("world: loaded model lacks soft-sole pad \"" + p.joint + "\"");
+  if (hasGravel(world.options.terrain)) {
+    installSphereHfieldCollision();
+    // MuJoCo 2.2 reads no elevations from XML: fill the height field here, normalised to
+    // [0, 1] of its size[2] (the bed's highest point above the geom, which is on the floor).
+    const int h = mj_name2id(model, mjOBJ_HFIELD, kGravelHfieldName);
+    const GravelField& g = world.gravel;
+    if (h < 0 || model->hfield_nrow[h] != g.nrow || model->hfield_ncol[h] != g.ncol)
+      throw std::runtime_error("world: loaded model's gravel height field does not match the world's");
+    const double top = model->hfield_size[4 * h + 2];
+    float* data = model->hfield_data + model->hfield_adr[h];
+    for (size_t i = 0; i < g.height_m.size(); ++i) data[i] = static_cast<float>(g.height_m[i] / top);
+  }
+}
+
+double groundHeightAt(const WorldModel& world, double x_world, double y_world) {
+  const WorldOptions& o = world.options;
+  double z = o.flat.height_m;
+  if (hasPlank(o.terrain)) {
+    const PlankOptions& p = o.plank;
+    if (x_world >= p.x_min_m && x_world <= p.x_max_m && y_world >= p.y_min_m && y_world <= p.y_max_m)
+      z = std::max(z, o.flat.height_m + p.thickness_m);
+  }
+  if (hasGravel(o.terrain)) {
+    const double g = world.gravel.heightAt(x_world, y_world);
+    // (MuJoCo holds the elevations as float: a few nm of rounding.)
+    if (std::isfinite(g)) z = std::max(z, o.flat.height_m + g);
+  }
+  return z;
+}
+
+WorldModel buildWorld(const RobotDescription& desc, const WorldOptions& options) {
+  std::ifstream in(desc.urdf_path);
+  if (!in)
+    throw std::runtime_error("robot description: cannot read URDF \"" + desc.urdf_path + "\"");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return buildWorldFromUrdfString(ss.str(), desc.urdf_path, desc, options);
+}
+
+}  // namespace softwalk::sim
