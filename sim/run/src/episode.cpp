@@ -161,6 +161,10 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   std::sort(sorted.begin(), sorted.end());
   const double tick_median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
   const double tick_max = sorted.empty() ? 0.0 : sorted.back();
+  // Nearest-rank 99th percentile: the tick time 99 % of the ticks stay at or below.
+  const double tick_p99 =
+      sorted.empty() ? 0.0
+                     : sorted[static_cast<size_t>(std::ceil(0.99 * static_cast<double>(sorted.size()))) - 1];
 
   summary.set("scenario", scenario.name);
   summary.set("seed", static_cast<long long>(seed));
@@ -190,6 +194,7 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   loop.backend().summarizeWorld(summary);
   summary.set("tick_time_median_us", tick_median);
   summary.set("tick_time_max_us", tick_max);
+  summary.set("tick_time_p99_us", tick_p99);
   summary.set("final_state", toString(controller.state()));
   loop.backend().summarize(summary);
 }
