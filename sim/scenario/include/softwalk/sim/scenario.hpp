@@ -58,7 +58,7 @@ struct CanSimConfig {
 
 struct SimScenario : Scenario {
   /// Physics step, terrain and soles. The seeds (gravel bed) are set per run from --seed
-  /// (sim::worldOptionsForSeed in softwalk/sim/mujoco_scenario.hpp).
+  /// (hal::mujocoHalOptions in softwalk/sim/mujoco_scenario.hpp).
   WorldOptions world;
   SensorNoiseOptions sensor_noise;  ///< seeded per run from --seed
   CanSimConfig can;

@@ -88,7 +88,7 @@ struct TelemetryLogMetadata {
   int64_t seed = 0;
   bool simulated = true;
   double control_period_s = 0.005;
-  SoleGeometry sole;  ///< for the support area of stabilizer_t
+  SoleGeometry sole;  ///< the sole rectangle, for readers that draw the support area
   std::vector<std::string> joint_names;  ///< controller joint order
   int64_t start_stamp_ns = 0;  ///< HAL clock at open (simulated time): the metadata's stamp
 };
