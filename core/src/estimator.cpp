@@ -339,11 +339,11 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   solveBase(weights, R0, R_world_base, p_world_base);
   anchor_ = anchor_now;
 
-  // 5. Forward kinematics at the estimated base.
+  // 5. The kinematics of step 1 moved to the estimated base.
   Eigen::Isometry3d base_pose_world = Eigen::Isometry3d::Identity();
   base_pose_world.linear() = R_world_base;
   base_pose_world.translation() = p_world_base;
-  if (!forwardKinematics(model, data, base_pose_world, state.joint_position)) {
+  if (!moveBase(model, data, base_pose_world)) {
     out_.kinematics_valid = false;
     return false;
   }

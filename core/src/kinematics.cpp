@@ -290,6 +290,31 @@ bool forwardKinematics(const KinematicModel& model, KinematicData& data,
   return true;
 }
 
+bool moveBase(const KinematicModel& model, KinematicData& data,
+              const Eigen::Isometry3d& new_base_pose_world) {
+  if (!dataMatches(model, data) || !isFinite(new_base_pose_world)) return false;
+  const Eigen::Isometry3d& old_base = data.frame_pose_world[0];
+  const Eigen::Matrix3d R = new_base_pose_world.linear() * old_base.linear().transpose();
+  const Eigen::Vector3d t = new_base_pose_world.translation() - R * old_base.translation();
+  for (int f = 1; f < model.numFrames(); ++f) {
+    Eigen::Isometry3d& pose = data.frame_pose_world[static_cast<size_t>(f)];
+    pose.linear() = R * pose.linear();
+    pose.translation() = R * pose.translation() + t;
+    // sum m c over the subtree maps as m_sub (R c + t).
+    Eigen::Vector3d& mc = data.subtree_mass_com_world[static_cast<size_t>(f)];
+    mc = R * mc + model.subtreeMass(f) * t;
+  }
+  data.frame_pose_world[0] = new_base_pose_world;
+  data.subtree_mass_com_world[0] = R * data.subtree_mass_com_world[0] + model.totalMass() * t;
+  for (int j = 0; j < model.numJoints(); ++j) {
+    const auto ju = static_cast<size_t>(j);
+    data.joint_axis_world[ju] = R * data.joint_axis_world[ju];
+    data.joint_anchor_world[ju] = R * data.joint_anchor_world[ju] + t;
+  }
+  data.com_world = data.subtree_mass_com_world[0] / model.totalMass();
+  return true;
+}
+
 bool frameJacobian(const KinematicModel& model, const KinematicData& data, int frame,
                    Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
   if (!dataMatches(model, data) || frame < 0 || frame >= model.numFrames() ||

@@ -78,6 +78,8 @@ void validate(const WholeBodyIkConfig& c) {
   requirePositive(c.dt_s, "dt_s");
   requirePositive(c.velocity_limit_scale, "velocity_limit_scale");
   requireNonNegative(c.position_limit_margin_rad, "position_limit_margin_rad");
+  if (c.closed_form_max_iterations < 1)
+    throw std::invalid_argument("WholeBodyIkConfig.closed_form_max_iterations must be >= 1");
 }
 
 }  // namespace
@@ -132,13 +134,24 @@ void WholeBodyIk::init(const KinematicModel& model, const RobotDescription& robo
   }
 
   Eigen::VectorXd weights = Eigen::VectorXd::Constant(nj, config.posture_weight);
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> is_leg =
+      Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>::Zero(nj);
+  std::array<std::array<int, 6>, 2> leg_joint{};
+  std::string why_not;
   for (Side s : kSides) {
-    for (const std::string& name : robot.leg_joints[static_cast<size_t>(index(s))]) {
+    const auto& names = robot.leg_joints[static_cast<size_t>(index(s))];
+    if (names.size() != 6 && why_not.empty())
+      why_not = std::string(toString(s)) + " leg has " + std::to_string(names.size()) +
+                " joints, the closed form needs 6";
+    for (size_t k = 0; k < names.size(); ++k) {
+      const std::string& name = names[k];
       const int j = model.jointIndex(name);
       if (j < 0)
         throw std::invalid_argument("WholeBodyIk: " + std::string(toString(s)) + " leg joint '" +
                                     name + "' is not a joint of the kinematic model");
       weights[j] = config.leg_posture_weight;
+      is_leg[j] = 1;
+      if (k < 6) leg_joint[static_cast<size_t>(index(s))][k] = j;
     }
   }
 
@@ -199,22 +212,139 @@ void WholeBodyIk::init(const KinematicModel& model, const RobotDescription& robo
   q_trial_.setZero(nj);
   posture_err_.setZero(nj);
   llt_ = Eigen::LLT<Eigen::MatrixXd>(nv);
+  initClosedForm(robot, leg_joint, is_leg, why_not);
+}
+
+void WholeBodyIk::initClosedForm(const RobotDescription& robot,
+                                 const std::array<std::array<int, 6>, 2>& leg_joint,
+                                 const Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>& is_leg,
+                                 std::string why_not) {
+  closed_form_ = false;
+  have_last_com_target_ = false;
+  leg_joint_ = leg_joint;
+  is_leg_ = is_leg;
+  if (!config_.closed_form_legs && why_not.empty()) why_not = "disabled (closed_form_legs: false)";
+  if (config_.leg_posture_weight > 0.0 && why_not.empty())
+    why_not = "the legs carry a posture term (leg_posture_weight > 0): the feet and the COM are "
+              "then traded against it, which only the numerical solve does";
+  for (Side s : kSides) {
+    if (!why_not.empty()) break;
+    const auto k = static_cast<size_t>(index(s));
+    std::string why;
+    if (!leg_ik_[k].init(*model_, leg_joint_[k], sole_frame_[k], &why))
+      why_not = std::string(toString(s)) + " leg (" + robot.leg_joints[k].front() + " .. " +
+                robot.leg_joints[k].back() + "): " + why;
+  }
+  if (why_not.empty()) {
+    // The leg subtrees (frames are numbered depth-first: a subtree is a contiguous run)
+    // and the slot of every frame in the leg pose buffer.
+    leg_frames_.clear();
+    std::vector<int> slot_of(static_cast<size_t>(model_->numFrames()), -1);
+    for (size_t k = 0; k < 2; ++k) {
+      const int root = model_->jointFrame(leg_joint_[k][0]);
+      leg_root_frame_[k] = root;
+      for (int f = root; f < model_->numFrames(); ++f) {
+        int a = f;
+        while (a > root) a = model_->frameParent(a);
+        if (a != root) break;
+        const int j = model_->frameJoint(f);
+        if (j >= 0 && !is_leg_[j]) {
+          why_not = std::string(toString(kSides[k])) + " leg subtree holds joint '" +
+                    model_->jointNames()[static_cast<size_t>(j)] + "', which is not a leg joint";
+          break;
+        }
+        LegFrame lf;
+        lf.frame = f;
+        lf.slot = static_cast<int>(leg_frames_.size());
+        lf.parent_slot = f == root ? -1 - static_cast<int>(k) : slot_of[static_cast<size_t>(model_->frameParent(f))];
+        lf.joint = j;
+        lf.mass = model_->frameMass(f);
+        if (j >= 0) {
+          const Eigen::Vector3d& u = model_->jointAxisLocal(j);
+          for (int a = 0; a < 3; ++a)
+            if (std::abs(std::abs(u[a]) - 1.0) < 1e-15) {
+              lf.axis = a;
+              lf.axis_sign = u[a] > 0.0 ? 1.0 : -1.0;
+            }
+        }
+        slot_of[static_cast<size_t>(f)] = lf.slot;
+        leg_frames_.push_back(lf);
+      }
+      leg_sole_slot_[k] = slot_of[static_cast<size_t>(sole_frame_[k])];
+      if (leg_sole_slot_[k] < 0 && why_not.empty())
+        why_not = std::string(toString(kSides[k])) + " sole frame is not below the leg's first joint";
+      for (int f = torso_frame_; f > 0; f = model_->frameParent(f))
+        if (f == root && why_not.empty()) why_not = "the torso frame is in a leg";
+    }
+    leg_pose_.assign(leg_frames_.size(), Eigen::Isometry3d::Identity());
+    double legs_mass = 0.0;
+    for (const LegFrame& lf : leg_frames_) legs_mass += lf.mass;
+    upper_mass_ = model_->totalMass() - legs_mass;
+    upper_q_ = half_sitting_;
+    upper_valid_ = false;
+  }
+  closed_form_why_not_ = why_not;
+  if (!why_not.empty()) return;
+
+  // dc/dp at half-sitting with the feet fixed, by central differences: the start of the
+  // Broyden estimate (and where it returns if it degenerates).
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  forwardKinematics(*model_, *data_, base, half_sitting_);
+  WholeBodyIkTargets feet;
+  for (int s = 0; s < 2; ++s)
+    feet.sole_pose_world[static_cast<size_t>(s)] = framePose(*data_, sole_frame_[static_cast<size_t>(s)]);
+  constexpr double kStep = 1e-4;
+  for (int a = 0; a < 3; ++a) {
+    Eigen::Vector3d c[2];
+    for (int sign = 0; sign < 2; ++sign) {
+      base.translation() = Eigen::Vector3d::Zero();
+      base.translation()[a] = sign == 0 ? -kStep : kStep;
+      q_cur_ = half_sitting_;
+      if (!placeLegs(feet, base) || !forwardKinematics(*model_, *data_, base, q_cur_)) {
+        closed_form_why_not_ = "the legs cannot reach half-sitting's feet 0.1 mm away";
+        return;
+      }
+      c[sign] = data_->com_world;
+    }
+    com_jac_init_.col(a) = (c[1] - c[0]) / (2.0 * kStep);
+  }
+  if (!(std::abs(com_jac_init_.determinant()) > 1e-3)) {
+    closed_form_why_not_ = "the COM does not follow the pelvis at half-sitting (dc/dp singular)";
+    return;
+  }
+  com_jac_ = com_jac_init_;
+  closed_form_ = true;
 }
 
 bool WholeBodyIk::evaluate(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
                            const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
                            double& cost, double& cost_high) {
-  KinematicData& data = *data_;
-  if (!forwardKinematics(*model_, data, base, q)) return false;
+  if (!forwardKinematics(*model_, *data_, base, q)) return false;
+  return evaluateErrors(targets, q_ref, base, q, cost, cost_high);
+}
+
+bool WholeBodyIk::evaluateErrors(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                                 const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                                 double& cost, double& cost_high) {
+  const KinematicData& data = *data_;
+  return taskErrors(targets, q_ref, base, q,
+                    {&framePose(data, sole_frame_[0]), &framePose(data, sole_frame_[1])},
+                    framePose(data, torso_frame_).linear(), data.com_world, cost, cost_high);
+}
+
+bool WholeBodyIk::taskErrors(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                             const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                             const std::array<const Eigen::Isometry3d*, 2>& sole_pose,
+                             const Eigen::Matrix3d& torso_orientation, const Eigen::Vector3d& com,
+                             double& cost, double& cost_high) {
   for (int s = 0; s < 2; ++s) {
-    const Eigen::Isometry3d& X = framePose(data, sole_frame_[static_cast<size_t>(s)]);
+    const Eigen::Isometry3d& X = *sole_pose[static_cast<size_t>(s)];
     const Eigen::Isometry3d& X_des = targets.sole_pose_world[static_cast<size_t>(s)];
     e_.segment<3>(rowFoot(s)) = X_des.translation() - X.translation();
     e_.segment<3>(rowFoot(s) + 3) = rotationError(X_des.linear(), X.linear());
   }
-  e_.segment<3>(kRowCom) = targets.com_pos_world - data.com_world;
-  e_.segment<3>(kRowTorso) =
-      rotationError(targets.torso_orientation_world, framePose(data, torso_frame_).linear());
+  e_.segment<3>(kRowCom) = targets.com_pos_world - com;
+  e_.segment<3>(kRowTorso) = rotationError(targets.torso_orientation_world, torso_orientation);
   e_.segment<3>(kRowPelvis) = rotationError(targets.pelvis_orientation_world, base.linear());
   b_ = row_sqrt_weight_.cwiseProduct(e_);
   posture_err_ = q_ref - q;
@@ -324,6 +454,146 @@ int WholeBodyIk::solveBox(double lambda) {
   return factorizations;
 }
 
+bool WholeBodyIk::placeLegs(const WholeBodyIkTargets& targets, const Eigen::Isometry3d& base) {
+  const Eigen::Isometry3d world_to_base = base.inverse(Eigen::Isometry);
+  for (size_t k = 0; k < 2; ++k) {
+    const std::array<int, 6>& joints = leg_joint_[k];
+    double q_near[6];
+    double q_leg[6];
+    for (int i = 0; i < 6; ++i) q_near[i] = q_cur_[joints[static_cast<size_t>(i)]];
+    if (leg_ik_[k].solve(world_to_base * targets.sole_pose_world[k], q_near, q_leg) != LegIkStatus::Ok)
+      return false;
+    for (int i = 0; i < 6; ++i) q_cur_[joints[static_cast<size_t>(i)]] = q_leg[i];
+  }
+  return true;
+}
+
+void WholeBodyIk::legKinematics(const Eigen::Isometry3d& base) {
+  // Forward kinematics of the two leg subtrees only (everything else is rigid with the
+  // base this tick): their frames' poses and mass-weighted COMs.
+  leg_mass_com_world_.setZero();
+  for (const LegFrame& lf : leg_frames_) {
+    const Eigen::Isometry3d& parent =
+        lf.parent_slot < 0 ? leg_parent_in_base_[static_cast<size_t>(-1 - lf.parent_slot)]
+                           : leg_pose_[static_cast<size_t>(lf.parent_slot)];
+    Eigen::Isometry3d& pose = leg_pose_[static_cast<size_t>(lf.slot)];
+    pose = (lf.parent_slot < 0 ? base * parent : parent) * model_->framePlacement(lf.frame);
+    if (lf.joint >= 0) {
+      const double angle = q_cur_[lf.joint];
+      if (lf.axis >= 0) {
+        // About a signed coordinate axis of the joint frame (the usual URDF case): only
+        // the two other columns turn, R [.. a b ..] -> [.. c a + s b, -s a + c b ..].
+        const double c = std::cos(angle);
+        const double s = lf.axis_sign * std::sin(angle);
+        const int i = (lf.axis + 1) % 3;
+        const int k = (lf.axis + 2) % 3;
+        const Eigen::Vector3d a = pose.linear().col(i);
+        const Eigen::Vector3d b = pose.linear().col(k);
+        pose.linear().col(i) = c * a + s * b;
+        pose.linear().col(k) = c * b - s * a;
+      } else {
+        pose.linear() = pose.linear() *
+                        Eigen::AngleAxisd(angle, model_->jointAxisLocal(lf.joint)).toRotationMatrix();
+      }
+    }
+    if (lf.mass > 0.0) leg_mass_com_world_ += lf.mass * (pose * model_->frameComLocal(lf.frame));
+  }
+}
+
+bool WholeBodyIk::refreshUpperBody(const Eigen::VectorXd& q_ref) {
+  // The base, the trunk, the arms and the head move rigidly with the base at the
+  // posture: their mass-weighted COM and the torso orientation in the base frame are
+  // those of one FK at the posture, redone only when the posture changes.
+  bool same = upper_valid_;
+  for (int j = 0; same && j < nj_; ++j)
+    if (!is_leg_[j] && q_ref[j] != upper_q_[j]) same = false;
+  if (same) return true;
+  if (!forwardKinematics(*model_, *data_, Eigen::Isometry3d::Identity(), q_ref)) return false;
+  Eigen::Vector3d legs = Eigen::Vector3d::Zero();
+  for (size_t k = 0; k < 2; ++k)
+    legs += data_->subtree_mass_com_world[static_cast<size_t>(leg_root_frame_[k])];
+  upper_mass_com_base_ = data_->subtree_mass_com_world[0] - legs;
+  upper_torso_in_base_ = framePose(*data_, torso_frame_).linear();
+  for (size_t k = 0; k < 2; ++k)
+    leg_parent_in_base_[k] =
+        framePose(*data_, model_->frameParent(leg_root_frame_[k]));
+  upper_q_ = q_ref;
+  upper_valid_ = true;
+  return true;
+}
+
+bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                                  Eigen::Isometry3d& base, double& cost, WholeBodyIkResult& result) {
+  // Every joint not in a leg at its posture, within the tick's box.
+  q_cur_ = q_start_;
+  for (int j = 0; j < nj_; ++j) {
+    if (is_leg_[j]) continue;
+    if (!(q_ref[j] >= box_lo_[j] && q_ref[j] <= box_hi_[j])) return false;
+    q_cur_[j] = q_ref[j];
+  }
+  if (!refreshUpperBody(q_ref)) return false;
+  base.linear() = targets.pelvis_orientation_world;
+  Eigen::Vector3d p = base.translation();
+  // The COM keeps its offset from the pelvis from one tick to the next to first order:
+  // move the pelvis with the COM target.
+  if (have_last_com_target_) p += com_jac_.inverse() * (targets.com_pos_world - last_com_target_);
+  have_last_com_target_ = false;
+
+  const double inv_mass = 1.0 / model_->totalMass();
+  const Eigen::Vector3d upper_rotated = base.linear() * upper_mass_com_base_;
+  const double tol = config_.position_tolerance_m;
+  Eigen::Vector3d p_prev = p;
+  Eigen::Vector3d c_prev = Eigen::Vector3d::Zero();
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  bool converged = false;
+  int steps = 0;
+  for (int it = 0; it <= config_.closed_form_max_iterations; ++it) {
+    base.translation() = p;
+    if (!placeLegs(targets, base)) return false;
+    legKinematics(base);
+    c = inv_mass * (upper_rotated + upper_mass_ * p + leg_mass_com_world_);
+    if (it > 0) {
+      // Broyden's update: the secant condition J dp = dc along the last step.
+      const Eigen::Vector3d dp = p - p_prev;
+      const double dp2 = dp.squaredNorm();
+      if (dp2 > 1e-24) com_jac_ += ((c - c_prev) - com_jac_ * dp) * dp.transpose() / dp2;
+      // A degenerate estimate (rounding on tiny steps) starts over from half-sitting's.
+      const double det = com_jac_.determinant();
+      if (!(std::abs(det) > 0.25 * std::abs(com_jac_init_.determinant())) || !std::isfinite(det))
+        com_jac_ = com_jac_init_;
+    }
+    const Eigen::Vector3d err = targets.com_pos_world - c;
+    if (err.norm() <= tol) {
+      converged = true;
+      break;
+    }
+    if (it == config_.closed_form_max_iterations) break;
+    p_prev = p;
+    c_prev = c;
+    p += com_jac_.inverse() * err;
+    ++steps;
+  }
+  if (!converged) return false;
+  // The legs inside the box (limits and velocity budget): otherwise the numerical solve,
+  // which knows how to give way.
+  for (int j = 0; j < nj_; ++j)
+    if (is_leg_[j] && !(q_cur_[j] >= box_lo_[j] && q_cur_[j] <= box_hi_[j])) return false;
+  double cost_high = 0.0;
+  if (!taskErrors(targets, q_ref, base, q_cur_,
+                  {&leg_pose_[static_cast<size_t>(leg_sole_slot_[0])],
+                   &leg_pose_[static_cast<size_t>(leg_sole_slot_[1])]},
+                  base.linear() * upper_torso_in_base_, c, cost, cost_high))
+    return false;
+  // The low-priority optimum is zero error only if the torso target agrees with the
+  // pelvis target and the posture; else the weights decide, and only the iteration can.
+  if (e_.segment<3>(kRowTorso).norm() > config_.orientation_tolerance_rad) return false;
+  if (!highPriorityConverged()) return false;
+  result.iterations = steps;
+  last_com_target_ = targets.com_pos_world;
+  have_last_com_target_ = true;
+  return true;
+}
+
 void WholeBodyIk::fillResult(double cost, WholeBodyIkResult& result) const {
   for (int s = 0; s < 2; ++s) {
     result.sole_position_error_m[static_cast<size_t>(s)] = e_.segment<3>(rowFoot(s)).norm();
@@ -384,11 +654,17 @@ WholeBodyIkResult WholeBodyIk::solve(const WholeBodyIkTargets& targets,
   if (q_start_ != q) result.flags |= kIkInputClamped;
   box_lo_ = (q_start_ - max_step_).cwiseMax(lower_);
   box_hi_ = (q_start_ + max_step_).cwiseMin(upper_);
-  q_cur_ = q_start_;
   active_.setZero();
   Eigen::Isometry3d base_cur = base_pose_world;
 
   double cost = 0.0;
+  if (closed_form_ && solveClosedForm(targets, q_ref, base_cur, cost, result)) {
+    result.flags |= kIkClosedForm;
+    finish(result, cost, base_cur, base_pose_world, q);
+    return result;
+  }
+  base_cur = base_pose_world;
+  q_cur_ = q_start_;
   double cost_high = 0.0;
   if (!evaluate(targets, q_ref, base_cur, q_cur_, cost, cost_high)) {
     result.flags = kIkInvalidInput;
@@ -453,9 +729,15 @@ WholeBodyIkResult WholeBodyIk::solve(const WholeBodyIkTargets& targets,
   }
 
   const bool converged = highPriorityConverged();
-  if (converged) result.flags |= kIkConverged;
   if (!converged && (stalled || small_step)) result.flags |= kIkStalled;
   if (!converged && !stalled && !small_step) result.flags |= kIkMaxIterations;
+  finish(result, cost, base_cur, base_pose_world, q);
+  return result;
+}
+
+void WholeBodyIk::finish(WholeBodyIkResult& result, double cost, Eigen::Isometry3d& base_cur,
+                         Eigen::Isometry3d& base_pose_world, Eigen::Ref<Eigen::VectorXd> q) const {
+  if (highPriorityConverged()) result.flags |= kIkConverged;
   constexpr double kOnBound = 1e-12;
   for (int j = 0; j < nj_; ++j) {
     if (q_cur_[j] <= lower_[j] + kOnBound || q_cur_[j] >= upper_[j] - kOnBound)
@@ -469,7 +751,6 @@ WholeBodyIkResult WholeBodyIk::solve(const WholeBodyIkTargets& targets,
   base_cur.linear() = Eigen::Quaterniond(base_cur.linear()).normalized().toRotationMatrix();
   base_pose_world = base_cur;
   q = q_cur_;
-  return result;
 }
 
 }  // namespace softwalk

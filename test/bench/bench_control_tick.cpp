@@ -16,7 +16,11 @@ using namespace softwalk;
 
 const std::string kConfig = SOFTWALK_CONFIG_DIR;
 
-void BM_WholeBodyIK(benchmark::State& st) {
+// A walking-like target for the whole-body kinematics of HRP-4: the COM sways and the
+// right foot swings, warm-started tick after tick. consistent_torso: the torso target is
+// the one the pelvis target and the posture give (as the controller asks), so that the
+// closed-form legs apply; otherwise an upright torso, which only the numerical path meets.
+void runWholeBodyIk(benchmark::State& st, bool consistent_torso) {
   const RobotDescription robot = loadRobotDescription(kConfig + "/robots/hrp4/robot.yaml");
   const KinematicModel model = KinematicModel::fromUrdfFile(robot.urdf_path, robot.base_link);
   WholeBodyIk ik;
@@ -31,20 +35,34 @@ void BM_WholeBodyIK(benchmark::State& st) {
     t.sole_pose_world[static_cast<size_t>(index(s))] =
         framePose(data, model.frameIndex(robot.sole_frames[s]));
   }
+  if (consistent_torso) t.torso_orientation_world = framePose(data, ik.torsoFrame()).linear();
   const Eigen::Vector3d com0 = centerOfMass(data);
   const Eigen::Vector3d lift0 = t.sole_pose_world[1].translation();
   t.in_contact = {true, false};
   long k = 0;
+  long closed_form = 0;
   for (auto _ : st) {
-    // A walking-like target: the COM sways and the right foot swings, warm-started.
     const double phase = 0.005 * static_cast<double>(k++ % 400);
     t.com_pos_world = com0 + Eigen::Vector3d(0.01 * phase, 0.04 * std::sin(3.0 * phase), 0.0);
     t.sole_pose_world[1].translation() = lift0 + Eigen::Vector3d(0.05 * phase, 0.0, 0.03 * std::sin(1.5 * phase));
     WholeBodyIkResult r = ik.solve(t, base, q);
+    closed_form += (r.flags & kIkClosedForm) != 0 ? 1 : 0;
     benchmark::DoNotOptimize(r);
   }
+  // The ticks on the path the benchmark names (the wrap-around of the motion every 400
+  // ticks is a jump beyond the velocity budget, which the numerical path takes).
+  const double share = static_cast<double>(closed_form) / static_cast<double>(std::max(1L, k));
+  st.counters["closed_form_share"] = share;
+  if (consistent_torso ? share < 0.95 : share > 0.0) st.SkipWithError("not the intended IK path");
 }
+
+/// The numerical (general) path: Levenberg-Marquardt on the 36 coordinates.
+void BM_WholeBodyIK(benchmark::State& st) { runWholeBodyIk(st, false); }
 BENCHMARK(BM_WholeBodyIK);
+
+/// The closed-form legs (leg_ik.hpp) and a Newton loop on the pelvis position.
+void BM_WholeBodyIKClosedForm(benchmark::State& st) { runWholeBodyIk(st, true); }
+BENCHMARK(BM_WholeBodyIKClosedForm);
 
 void BM_ControlTick(benchmark::State& st) {
   test::SimRig rig("scenarios/paper_gravel.yaml");

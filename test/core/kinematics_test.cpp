@@ -200,6 +200,39 @@ TEST_F(FixtureKinematics, PosesFollowTheBaseRigidly) {
   }
 }
 
+TEST_F(FixtureKinematics, MoveBaseEqualsForwardKinematicsAtTheNewBase) {
+  std::mt19937 rng(9);
+  KinematicData moved(model), direct(model);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd q = randomJoints(model, rng);
+    const Eigen::Isometry3d first = randomFarBase(rng);
+    const Eigen::Isometry3d second = randomFarBase(rng);
+    ASSERT_TRUE(forwardKinematics(model, moved, first, q));
+    ASSERT_TRUE(moveBase(model, moved, second));
+    ASSERT_TRUE(forwardKinematics(model, direct, second, q));
+    for (int f = 0; f < model.numFrames(); ++f) {
+      const auto fu = static_cast<size_t>(f);
+      EXPECT_LT((framePose(moved, f).matrix() - framePose(direct, f).matrix()).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT((moved.subtree_mass_com_world[fu] - direct.subtree_mass_com_world[fu]).norm(), 1e-11);
+    }
+    for (int j = 0; j < model.numJoints(); ++j) {
+      const auto ju = static_cast<size_t>(j);
+      EXPECT_LT((moved.joint_axis_world[ju] - direct.joint_axis_world[ju]).norm(), 1e-12);
+      EXPECT_LT((moved.joint_anchor_world[ju] - direct.joint_anchor_world[ju]).norm(), 1e-12);
+    }
+    EXPECT_LT((centerOfMass(moved) - centerOfMass(direct)).norm(), 1e-12);
+    // The velocity functions read the moved data as they read a direct pass.
+    Eigen::VectorXd v = Eigen::VectorXd::Random(model.nv());
+    Eigen::Vector3d c1, c2;
+    ASSERT_TRUE(comVelocity(model, moved, v, c1));
+    ASSERT_TRUE(comVelocity(model, direct, v, c2));
+    EXPECT_LT((c1 - c2).norm(), 1e-10);
+  }
+  Eigen::Isometry3d bad = Eigen::Isometry3d::Identity();
+  bad.translation().x() = std::nan("");
+  EXPECT_FALSE(moveBase(model, moved, bad));
+}
+
 TEST_F(FixtureKinematics, RevoluteJointRotatesItsSubtreeAboutItsAxisAndOnlyIt) {
   std::mt19937 rng(11);
   const Eigen::Isometry3d base = randomFarBase(rng);

@@ -5,6 +5,8 @@
 // origin with yawed feet.
 #include "softwalk/whole_body_ik.hpp"
 
+#include "hrp4_model.hpp"
+
 #include "softwalk/config.hpp"
 #include "softwalk/kinematics.hpp"
 
@@ -29,15 +31,7 @@ Eigen::Matrix3d rotZ(double yaw) {
   return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
 }
 
-struct Hrp4 {
-  RobotDescription robot = loadRobotDescription(SOFTWALK_CONFIG_DIR "/robots/hrp4/robot.yaml");
-  KinematicModel model = KinematicModel::fromUrdfFile(robot.urdf_path, robot.base_link);
-};
-
-const Hrp4& hrp4() {
-  static const Hrp4 robot;
-  return robot;
-}
+using test::hrp4;
 
 // Errors of a configuration against targets, by our own FK.
 struct Errors {
@@ -542,6 +536,149 @@ TEST(WholeBodyIk, SwingWeightsDecideWhoGivesWay) {
   EXPECT_LT(stance_yielding, 5e-3);
   EXPECT_LT(pulling.sole_position_error_m[index(Side::Right)],
             yielding.sole_position_error_m[index(Side::Right)]);
+}
+
+// Legs at random (upper body at half-sitting, so that the torso target agrees with the
+// pelvis target and the posture: the closed form applies), pelvis yawed and tilted.
+struct LegTarget {
+  Eigen::Isometry3d base;
+  Eigen::VectorXd q;
+  WholeBodyIkTargets targets;
+};
+
+LegTarget randomLegTarget(const WholeBodyIk& ik, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const RobotDescription& robot = hrp4().robot;
+  LegTarget g;
+  g.base = farBase(M_PI * u(rng));
+  g.base.linear() = g.base.linear() *
+                    Eigen::AngleAxisd(0.05 * u(rng), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                    Eigen::AngleAxisd(0.1 * u(rng), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  g.q = ik.halfSitting();
+  for (const auto& leg : robot.leg_joints)
+    for (const std::string& name : leg) g.q[hrp4().model.jointIndex(name)] += 0.2 * u(rng);
+  g.q = g.q.cwiseMax(ik.lowerLimit()).cwiseMin(ik.upperLimit());
+  g.targets = targetsFrom(ik, g.base, g.q);
+  return g;
+}
+
+// The fast path's answer is the numerical solver's, to 1e-6 rad, on random reachable
+// targets; both are the configuration the targets came from.
+TEST(WholeBodyIk, ClosedFormLegsAgreeWithTheNumericalSolve) {
+  WholeBodyIkConfig fast_config;
+  fast_config.limit_joint_velocity = false;
+  // At the default 1e-6 m COM tolerance the pelvis may sit 1e-6 m off, i.e. the legs a few
+  // 1e-6 rad: compare the two methods, not their stopping rules.
+  fast_config.position_tolerance_m = 1e-10;
+  fast_config.orientation_tolerance_rad = 1e-10;
+  fast_config.closed_form_max_iterations = 20;  // from 2 cm away, not one tick
+  WholeBodyIkConfig numeric_config = fast_config;
+  numeric_config.closed_form_legs = false;
+  numeric_config.max_iterations = 50;
+  numeric_config.step_tolerance = 1e-9;  // run the low-priority tasks to convergence too
+  WholeBodyIk fast, numeric;
+  fast.init(hrp4().model, hrp4().robot, fast_config);
+  numeric.init(hrp4().model, hrp4().robot, numeric_config);
+  ASSERT_TRUE(fast.closedFormLegs()) << fast.closedFormUnavailableReason();
+  ASSERT_FALSE(numeric.closedFormLegs());
+  std::mt19937 rng(41);
+  double worst_q = 0.0, worst_base = 0.0, worst_truth = 0.0;
+  for (int trial = 0; trial < 50; ++trial) {
+    const LegTarget g = randomLegTarget(fast, rng);
+    Eigen::Isometry3d start = g.base;
+    start.translation() += Eigen::Vector3d(0.02, -0.01, 0.01);
+    Eigen::Isometry3d base_fast = start, base_numeric = start;
+    Eigen::VectorXd q_fast = fast.halfSitting(), q_numeric = fast.halfSitting();
+    const WholeBodyIkResult rf = fast.solve(g.targets, base_fast, q_fast);
+    ASSERT_TRUE(rf.converged()) << trial;
+    ASSERT_TRUE(rf.flags & kIkClosedForm) << "trial " << trial << " flags " << rf.flags;
+    EXPECT_EQ(rf.factorizations, 0);
+    WholeBodyIkResult rn;
+    for (int k = 0; k < 5; ++k) rn = numeric.solve(g.targets, base_numeric, q_numeric);
+    ASSERT_TRUE(rn.converged()) << trial;
+    ASSERT_FALSE(rn.flags & kIkClosedForm);
+    worst_q = std::max(worst_q, (q_fast - q_numeric).lpNorm<Eigen::Infinity>());
+    worst_base = std::max(worst_base, (base_fast.matrix() - base_numeric.matrix()).cwiseAbs().maxCoeff());
+    worst_truth = std::max(worst_truth, (q_fast - g.q).lpNorm<Eigen::Infinity>());
+    const Errors e = measure(fast, g.targets, base_fast, q_fast);
+    EXPECT_LT(e.foot_pos, 1e-9);
+    EXPECT_LT(e.foot_rot, 1e-9);
+    EXPECT_LT(e.com, 1e-10);
+    EXPECT_NEAR(rf.com_error_m, e.com, 1e-12);
+  }
+  std::printf("closed form vs numerical: |dq| %.2g rad, |d base| %.2g; vs truth %.2g rad\n", worst_q,
+              worst_base, worst_truth);
+  EXPECT_LT(worst_q, 1e-6);
+  EXPECT_LT(worst_base, 1e-6);
+  EXPECT_LT(worst_truth, 1e-6);
+}
+
+// Where the closed form does not give the weighted optimum it is not used, and the
+// numerical path answers.
+TEST(WholeBodyIk, ClosedFormLegsOnlyWhereTheyApply) {
+  {
+    WholeBodyIkConfig c;
+    c.leg_posture_weight = 1e-3;
+    WholeBodyIk ik;
+    ik.init(hrp4().model, hrp4().robot, c);
+    EXPECT_FALSE(ik.closedFormLegs());
+    EXPECT_NE(ik.closedFormUnavailableReason().find("leg_posture_weight"), std::string::npos);
+  }
+  {
+    // A hip whose axes do not meet: no closed form for that leg, the numerical solve walks it.
+    std::string urdf = test::readFile(hrp4().robot.urdf_path);
+    const std::string from = "<joint name=\"R_HIP_R\" type=\"revolute\">";
+    const size_t at = urdf.find(from);
+    ASSERT_NE(at, std::string::npos);
+    const size_t origin = urdf.find("<origin xyz=\"0 0 0\"", at);
+    ASSERT_NE(origin, std::string::npos);
+    urdf.replace(origin, std::string("<origin xyz=\"0 0 0\"").size(), "<origin xyz=\"0.02 0 0\"");
+    const KinematicModel offset_hip = KinematicModel::fromUrdfString(urdf, hrp4().robot.base_link);
+    WholeBodyIk ik;
+    ik.init(offset_hip, hrp4().robot, WholeBodyIkConfig{});
+    EXPECT_FALSE(ik.closedFormLegs());
+    EXPECT_NE(ik.closedFormUnavailableReason().find("right leg"), std::string::npos)
+        << ik.closedFormUnavailableReason();
+    std::printf("offset hip: %s\n", ik.closedFormUnavailableReason().c_str());
+  }
+  WholeBodyIk ik;
+  ik.init(hrp4().model, hrp4().robot, WholeBodyIkConfig{});
+  ASSERT_TRUE(ik.closedFormLegs());
+  EXPECT_TRUE(ik.closedFormUnavailableReason().empty());
+  std::mt19937 rng(43);
+  const LegTarget g = randomLegTarget(ik, rng);
+  {
+    // An upright torso against the chest's 8 degree half-sitting pitch: the weights decide.
+    WholeBodyIkTargets t = g.targets;
+    t.torso_orientation_world = t.pelvis_orientation_world;
+    Eigen::Isometry3d base = g.base;
+    Eigen::VectorXd q = g.q;
+    WholeBodyIkResult r;
+    for (int k = 0; k < 40; ++k) r = ik.solve(t, base, q);
+    EXPECT_TRUE(r.converged());
+    EXPECT_FALSE(r.flags & kIkClosedForm);
+    EXPECT_GT(r.posture_error_rms_rad, 1e-4);  // the chest gave way a little
+  }
+  {
+    // A target beyond one tick's velocity budget: the numerical path spends the budget.
+    Eigen::Isometry3d base = g.base;
+    Eigen::VectorXd q = ik.halfSitting();
+    const WholeBodyIkResult r = ik.solve(g.targets, base, q);
+    EXPECT_FALSE(r.flags & kIkClosedForm);
+    EXPECT_TRUE(r.flags & kIkVelocityLimitActive);
+    expectWithinBudget(ik.halfSitting(), q, tickBudget(ik.config()));
+    // Tick after tick it gets there, and the fast path takes over once within reach.
+    WholeBodyIkResult last;
+    bool closed = false;
+    for (int k = 0; k < 60 && !closed; ++k) {
+      const Eigen::VectorXd before = q;
+      last = ik.solve(g.targets, base, q);
+      expectWithinBudget(before, q, tickBudget(ik.config()));
+      closed = (last.flags & kIkClosedForm) != 0;
+    }
+    EXPECT_TRUE(closed);
+    EXPECT_TRUE(last.converged());
+  }
 }
 
 }  // namespace

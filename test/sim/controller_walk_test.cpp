@@ -7,16 +7,19 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <string>
+
 namespace softwalk::test {
 namespace {
 
-TEST(ControllerWalk, PaperFlatFourStepsTracksTheReferenceAndStaysUp) {
-  SimRig rig("scenarios/paper_flat.yaml");
+// The paper's four steps on flat ground, judged; returns the episode's metrics.
+void expectPaperFlatWalk(SimRig& rig, run::EpisodeResult& r) {
   ASSERT_TRUE(rig.start("mujoco", 3)) << rig.error;
   run::EpisodeOptions o;
   o.run_s = rig.scenario.duration_s;
   o.fall = rig.scenario.fall;
-  run::EpisodeResult r;
   run::RunError error;
   ASSERT_TRUE(run::runEpisode(rig.loop, rig.scenario, o, r, error)) << error.message;
 
@@ -41,6 +44,42 @@ TEST(ControllerWalk, PaperFlatFourStepsTracksTheReferenceAndStaysUp) {
   EXPECT_EQ(rig.loop.filter().status().event_count, 0);
   EXPECT_EQ(tel.safety_event, SafetyEvent::None);
   EXPECT_FALSE(r.non_finite);
+}
+
+TEST(ControllerWalk, PaperFlatFourStepsTracksTheReferenceAndStaysUp) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  run::EpisodeResult r;
+  expectPaperFlatWalk(rig, r);
+  // HRP-4's legs have the closed form: every tick but a rare velocity-limited one uses it.
+  EXPECT_GT(r.metrics.ik_ticks, 0);
+  EXPECT_GT(static_cast<double>(r.metrics.ik_closed_form_ticks), 0.99 * static_cast<double>(r.metrics.ik_ticks));
+}
+
+// A robot whose legs have no closed form (HRP-4 with both hip roll axes moved 2 cm
+// forward, so that the hip axes no longer meet; simulator and controller from the same
+// URDF) walks as well, on the numerical whole-body solve alone.
+TEST(ControllerWalk, ARobotWithoutClosedFormLegsWalksOnTheNumericalSolve) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  std::ifstream in(rig.scenario.robot.urdf_path);
+  std::string urdf((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  int moved = 0;
+  for (const std::string joint : {"R_HIP_R", "L_HIP_R"}) {
+    const size_t at = urdf.find("<joint name=\"" + joint + "\"");
+    ASSERT_NE(at, std::string::npos) << joint;
+    const std::string zero = "<origin xyz=\"0 0 0\"";
+    const size_t origin = urdf.find(zero, at);
+    ASSERT_NE(origin, std::string::npos) << joint;
+    urdf.replace(origin, zero.size(), "<origin xyz=\"0.02 0 0\"");
+    ++moved;
+  }
+  ASSERT_EQ(moved, 2);
+  const std::string path = ::testing::TempDir() + "hrp4_offset_hips.urdf";
+  std::ofstream(path) << urdf;
+  rig.scenario.robot.urdf_path = path;
+  run::EpisodeResult r;
+  expectPaperFlatWalk(rig, r);
+  EXPECT_GT(r.metrics.ik_ticks, 0);
+  EXPECT_EQ(r.metrics.ik_closed_form_ticks, 0);
 }
 
 }  // namespace

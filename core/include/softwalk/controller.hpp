@@ -178,6 +178,8 @@ class Controller {
   const ControllerConfig& config() const { return config_; }
   /// What init() derived from the robot and the configuration.
   const ControllerModel& model() const { return model_; }
+  /// The whole-body kinematics (e.g. whether its closed-form legs apply, and why not).
+  const WholeBodyIk& wholeBodyIk() const { return ik_; }
   /// The footsteps of the walk in the initial stance's frame (midpoint at the origin).
   const FootstepPlan& plannedWalk() const { return walk_plan_local_; }
 

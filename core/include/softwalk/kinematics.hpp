@@ -201,6 +201,14 @@ bool frameVelocity(const KinematicModel& model, const KinematicData& data, int f
 bool comVelocity(const KinematicModel& model, const KinematicData& data,
                  const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Vector3d& com_vel_world);
 
+/// Moves the result of forwardKinematics() rigidly to another base pose, as if it had
+/// been computed there with the same q: every pose, axis, anchor and COM is mapped by
+/// new_base_pose_world * old_base_pose_world^-1. A few rotations per frame instead of the
+/// trigonometry and products of a new pass (same result to rounding). Returns false
+/// (data untouched) if data belongs to another model or the pose is not finite.
+bool moveBase(const KinematicModel& model, KinematicData& data,
+              const Eigen::Isometry3d& new_base_pose_world);
+
 /// Integrates the configuration over dt with the constant generalized velocity v in the
 /// convention above: p_base += v_base dt, R_base = exp(skew(w_base) dt) R_base,
 /// q += qdot dt (no joint-limit clamping). Returns false (nothing changed) on bad sizes.

@@ -54,12 +54,36 @@
 //      step_tolerance, at max_iterations, or when no step decreases E or the steps
 //      vanish (stalled: the best effort for an unreachable target).
 //
+// Closed-form legs (the fast path, leg_ik.hpp)
+// ----------------
+// When both legs are chains that LegIk solves in closed form (intersecting hip axes, a
+// planar knee, intersecting ankle axes: HRP-4 and many humanoids) and the legs carry no
+// posture term, the minimiser above is known in advance for reachable, consistent
+// targets: the 12 foot and 3 COM equations are met exactly; the remaining coordinates
+// (pelvis orientation, every joint not in a leg) enter only the low-priority tasks, whose
+// errors all vanish when the pelvis takes its target orientation and the other joints
+// their posture - provided the torso target is the torso orientation that this gives
+// (the controller's targets are built so). solve() then does, instead of the iteration:
+//   - pelvis orientation := its target, non-leg joints := the posture;
+//   - pelvis position p: Newton on c(p) = c_des, where each evaluation places both feet
+//     by LegIk (so they are exact) and runs forward kinematics for the COM; dc/dp is a
+//     3x3 Broyden estimate kept from tick to tick (started from finite differences at
+//     half-sitting), and p starts from the last solution moved by the COM target's change;
+//   - accepted only if the COM converges, every joint stays inside the tick's box
+//     (position limits and velocity budget) and the torso error is within tolerance;
+//     otherwise the numerical iteration runs from the tick's input as if there were no
+//     fast path. The result then carries kIkClosedForm.
+// A few forward-kinematics passes instead of Jacobians and 36 x 36 factorisations. The
+// numerical solver stays the general path and the reference the fast one is tested
+// against (test/core/whole_body_ik_test.cpp).
+//
 // Real time: init() validates and sizes everything and may throw; solve() never
 // allocates, throws, locks or does I/O (decompositions are constructed with their size
 // at init and computed into their own storage).
 #pragma once
 
 #include "softwalk/kinematics.hpp"
+#include "softwalk/leg_ik.hpp"
 #include "softwalk/robot_description.hpp"
 
 #include <Eigen/Cholesky>
@@ -69,6 +93,8 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace softwalk {
 
@@ -114,6 +140,10 @@ struct WholeBodyIkConfig {
   bool limit_joint_velocity = true;    ///< |q_out - q_in| <= vmax * scale * dt per joint
   double velocity_limit_scale = 1.0;   ///< fraction of the URDF velocity limits, > 0
   double position_limit_margin_rad = 0.0;  ///< stay this far inside the URDF limits
+
+  // Closed-form legs (see the header comment): used where both legs allow it.
+  bool closed_form_legs = true;
+  int closed_form_max_iterations = 6;  ///< Newton steps on the pelvis position (>= 1)
 };
 
 /// What solve() is asked to reach this tick (world frame).
@@ -138,11 +168,12 @@ enum WholeBodyIkFlag : std::uint32_t {
   kIkInputClamped = 1u << 5,         ///< the given q violated the limits and was projected
   kIkInvalidInput = 1u << 6,         ///< non-finite target/state or wrong size: untouched
   kIkNotInitialized = 1u << 7,       ///< solve() before init(): untouched
+  kIkClosedForm = 1u << 8,           ///< solved by the closed-form legs (no iteration)
 };
 
 struct WholeBodyIkResult {
   std::uint32_t flags = 0;
-  int iterations = 0;         ///< accepted LM steps
+  int iterations = 0;         ///< accepted LM steps (closed form: pelvis Newton steps)
   int factorizations = 0;     ///< Cholesky factorisations (cost measure)
   std::array<double, 2> sole_position_error_m{0.0, 0.0};      ///< |p_des - p|, by index(Side)
   std::array<double, 2> sole_orientation_error_rad{0.0, 0.0};  ///< |log(R_des R^T)|
@@ -189,16 +220,43 @@ class WholeBodyIk {
   const Eigen::VectorXd& upperLimit() const { return upper_; }
   /// Per-joint posture weights in use.
   const Eigen::VectorXd& postureWeights() const { return posture_weight_; }
-  /// Kinematic data of the last evaluated configuration (the output after solve()).
-  const KinematicData& data() const { return *data_; }
   int soleFrame(Side side) const { return sole_frame_[static_cast<size_t>(index(side))]; }
   int torsoFrame() const { return torso_frame_; }
+  /// Whether the closed-form path is available (both legs solvable, no leg posture term,
+  /// enabled), and if not, why (for logs at init).
+  bool closedFormLegs() const { return closed_form_; }
+  const std::string& closedFormUnavailableReason() const { return closed_form_why_not_; }
 
  private:
   /// Evaluates FK at (base, q) into data_, the task errors into b_ and the costs.
   bool evaluate(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
                 const Eigen::Isometry3d& base, const Eigen::VectorXd& q, double& cost,
                 double& cost_high);
+  /// The task errors and costs of the configuration that data_ holds (FK done).
+  bool evaluateErrors(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                      const Eigen::Isometry3d& base, const Eigen::VectorXd& q, double& cost,
+                      double& cost_high);
+  /// The closed-form path into base/q_cur_/data_/e_; false: not applicable this tick
+  /// (q_cur_ and data_ are then scratch).
+  bool solveClosedForm(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                       Eigen::Isometry3d& base, double& cost, WholeBodyIkResult& result);
+  /// Init: the legs' LegIk (if the closed form applies) and dc/dp at half-sitting.
+  void initClosedForm(const RobotDescription& robot,
+                      const std::array<std::array<int, 6>, 2>& leg_joint,
+                      const Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>& is_leg,
+                      std::string why_not);
+  /// The errors and costs from the given frame poses and COM (world).
+  bool taskErrors(const WholeBodyIkTargets& targets, const Eigen::VectorXd& q_ref,
+                  const Eigen::Isometry3d& base, const Eigen::VectorXd& q,
+                  const std::array<const Eigen::Isometry3d*, 2>& sole_pose,
+                  const Eigen::Matrix3d& torso_orientation, const Eigen::Vector3d& com,
+                  double& cost, double& cost_high);
+  /// FK of the leg subtrees at (base, q_cur_) into leg_pose_ and leg_mass_com_world_.
+  void legKinematics(const Eigen::Isometry3d& base);
+  /// The rigid rest of the body at the posture q_ref (cached while q_ref does not change).
+  bool refreshUpperBody(const Eigen::VectorXd& q_ref);
+  /// Both feet by LegIk at the base pose, into q_cur_ (legs only); false if unreachable.
+  bool placeLegs(const WholeBodyIkTargets& targets, const Eigen::Isometry3d& base);
   /// Whether the feet and the COM errors of the last evaluation are within tolerance.
   bool highPriorityConverged() const;
   /// Fills A_ (weighted Jacobians) at the configuration last evaluated.
@@ -206,6 +264,9 @@ class WholeBodyIk {
   /// Box-constrained solve of (H_ + lambda I) dx = g_ into dx_; returns factorizations.
   int solveBox(double lambda);
   void fillResult(double cost, WholeBodyIkResult& result) const;
+  /// Flags from the final configuration, the result's errors, and the output.
+  void finish(WholeBodyIkResult& result, double cost, Eigen::Isometry3d& base_cur,
+              Eigen::Isometry3d& base_pose_world, Eigen::Ref<Eigen::VectorXd> q) const;
 
   const KinematicModel* model_ = nullptr;
   WholeBodyIkConfig config_;
@@ -240,6 +301,40 @@ class WholeBodyIk {
   Eigen::VectorXd q_trial_;
   Eigen::VectorXd posture_err_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
+
+  // Closed-form legs.
+  bool closed_form_ = false;
+  std::string closed_form_why_not_;
+  std::array<LegIk, 2> leg_ik_;
+  std::array<std::array<int, 6>, 2> leg_joint_{};
+  Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> is_leg_;  ///< per joint
+  Eigen::Matrix3d com_jac_init_ = Eigen::Matrix3d::Identity();  ///< dc/dp at half-sitting
+  Eigen::Matrix3d com_jac_ = Eigen::Matrix3d::Identity();       ///< Broyden estimate
+  Eigen::Vector3d last_com_target_ = Eigen::Vector3d::Zero();
+  bool have_last_com_target_ = false;  ///< the last solve was closed-form and converged
+  struct LegFrame {
+    int frame = -1;
+    int slot = -1;         ///< in leg_pose_
+    int parent_slot = -1;  ///< in leg_pose_; -1 - side for a leg's first frame
+    int joint = -1;
+    int axis = -1;           ///< the joint turns about +-this coordinate axis; -1: general
+    double axis_sign = 1.0;
+    double mass = 0.0;
+  };
+  std::vector<LegFrame> leg_frames_;  ///< both leg subtrees, parents first
+  std::array<int, 2> leg_root_frame_{-1, -1};
+  std::array<int, 2> leg_sole_slot_{-1, -1};
+  template <typename T>
+  using AlignedVector = std::vector<T, Eigen::aligned_allocator<T>>;
+  AlignedVector<Eigen::Isometry3d> leg_pose_;  ///< world, by slot
+  std::array<Eigen::Isometry3d, 2> leg_parent_in_base_{Eigen::Isometry3d::Identity(),
+                                                       Eigen::Isometry3d::Identity()};
+  Eigen::Vector3d leg_mass_com_world_ = Eigen::Vector3d::Zero();
+  double upper_mass_ = 0.0;
+  Eigen::Vector3d upper_mass_com_base_ = Eigen::Vector3d::Zero();  ///< sum m c, base frame
+  Eigen::Matrix3d upper_torso_in_base_ = Eigen::Matrix3d::Identity();
+  Eigen::VectorXd upper_q_;  ///< the posture the cache was computed at
+  bool upper_valid_ = false;
 };
 
 }  // namespace softwalk

@@ -58,6 +58,10 @@ bool fell(const hal::SimGroundTruth& truth, const sim::FallDetectionConfig& fall
 
 void WalkMetrics::observe(const ControllerTelemetry& tel, const EstimatorOutput& est,
                           const hal::SimGroundTruth& truth) {
+  if (tel.ik.flags != 0) {  // the whole-body kinematics ran this tick
+    ++ik_ticks;
+    if ((tel.ik.flags & kIkClosedForm) != 0) ++ik_closed_form_ticks;
+  }
   if (tel.state != ControllerState::Walking) return;
   com_error_sq_sum += (truth.com_pos_world.head<2>() - tel.reference.com_pos_world.head<2>()).squaredNorm();
   zmp_error_sq_sum += (est.zmp_world.head<2>() - tel.reference.zmp_world).squaredNorm();
@@ -179,6 +183,12 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   summary.set("com_error_rms_m", r.metrics.comRms());
   summary.set("zmp_error_rms_m", r.metrics.zmpRms());
   summary.set("max_tilt_deg", r.max_tilt_deg);
+  summary.set("ik_closed_form_share",
+              r.metrics.ik_ticks > 0
+                  ? static_cast<double>(r.metrics.ik_closed_form_ticks) / static_cast<double>(r.metrics.ik_ticks)
+                  : 0.0);
+  if (!controller.wholeBodyIk().closedFormLegs())
+    summary.set("ik_closed_form_unavailable", controller.wholeBodyIk().closedFormUnavailableReason());
   summary.set("zmp_outside_support_s", r.metrics.zmp_outside_ticks * dt);
   summary.set("stabilizer", controller.config().stabilizer_enabled);
   summary.set("safety_events", static_cast<long long>(safety.event_count));

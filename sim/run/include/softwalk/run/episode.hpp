@@ -27,6 +27,8 @@ struct WalkMetrics {
   double zmp_error_sq_sum = 0.0;
   long long samples = 0;
   long long zmp_outside_ticks = 0;
+  long long ik_ticks = 0;              ///< ticks the whole-body kinematics ran (any state)
+  long long ik_closed_form_ticks = 0;  ///< of which solved by the closed-form legs
 
   void observe(const ControllerTelemetry& tel, const EstimatorOutput& est, const hal::SimGroundTruth& truth);
   double comRms() const;
