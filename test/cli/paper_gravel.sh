@@ -23,6 +23,6 @@ open_fell=$(field "$tmp/open.json" fell); open_err=$(field "$tmp/open.json" com_
   { echo "FAIL: open loop not clearly worse: fell $open_fell, com error $open_err vs $closed"; exit 1; }
 
 "$sim" --scenario "$scenario" --seed 7 --summary "$tmp/b.json" --quiet
-strip() { grep -vE '"(wall_time_s|realtime_factor|tick_time_median_us|tick_time_max_us|tick_time_p99_us)"' "$1"; }
+strip() { grep -vE '"(wall_time_s|realtime_factor|tick_time_median_us|tick_time_max_us|tick_time_p99_us|physics_wall_time_s)"' "$1"; }
 diff <(strip "$tmp/a.json") <(strip "$tmp/b.json") || { echo "FAIL: same seed, different summary"; exit 1; }
 echo "ok: closed loop com error $closed m; open loop fell=$open_fell com error $open_err m; reproducible"

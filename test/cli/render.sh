@@ -14,6 +14,6 @@ n=$(ls "$tmp/frames"/frame_*.png 2>/dev/null | wc -l)
 [[ $n -ge 4 ]] || { echo "FAIL: $n frames"; exit 1; }
 [[ -s "$tmp/frames/walk.gif" ]] || command -v convert >/dev/null || echo "note: no convert, no GIF"
 [[ -s "$tmp/frames/walk.gif" ]] || ! command -v convert >/dev/null || { echo "FAIL: no walk.gif"; exit 1; }
-strip() { grep -vE '"(wall_time_s|realtime_factor|tick_time_median_us|tick_time_max_us|tick_time_p99_us)"' "$1"; }
+strip() { grep -vE '"(wall_time_s|realtime_factor|tick_time_median_us|tick_time_max_us|tick_time_p99_us|physics_wall_time_s)"' "$1"; }
 diff <(strip "$tmp/plain.json") <(strip "$tmp/rendered.json") || { echo "FAIL: rendering changed the run"; exit 1; }
 echo "ok: $n frames, same run with and without rendering"

@@ -230,6 +230,35 @@ TEST(MujocoHal, StandingHrp4) {
               m->nv - 6, 5.0 / wall);
 }
 
+TEST(MujocoHal, EulerStepLimitOnHrp4) {
+  // The Euler check runs on the compiled robot (its mass matrix at half-sitting): HRP-4's
+  // servos pass at 1 ms and 2.5 ms (2 b + a = 0.93, 2.37 <= 3) and stand still at 2.5 ms on
+  // soft soles; at 5 ms the hips' kd is explicit beyond the bound and configure() says so.
+  const std::string yaml = std::string(SOFTWALK_CONFIG_DIR) + "/robots/hrp4/robot.yaml";
+  ASSERT_TRUE(std::filesystem::exists(yaml)) << yaml << " must be in the tree";
+  const RobotDescription d = loadRobotDescription(yaml);
+  std::vector<std::string> joints = d.leg_joints[1];
+  for (const auto& j : d.leg_joints[0]) joints.push_back(j);
+  sim::WorldOptions w;
+  w.sole = sim::SoleKind::SoftPads;
+  w.terrain = sim::TerrainKind::Gravel;
+  w.timestep_s = 0.0025;
+  StandingRobot r(d, joints, w);
+  ASSERT_NO_FATAL_FAILURE(r.start());
+  ASSERT_NO_FATAL_FAILURE(r.run(600));  // 3 s: the sway of the drop onto the soles has settled
+  SimGroundTruth t;
+  r.hal.groundTruth(t);
+  EXPECT_LT(t.com_vel_world.norm(), 0.01);
+  EXPECT_NEAR(t.contact_force_world[0].z() + t.contact_force_world[1].z(),
+              r.hal.model()->body_subtreemass[1] * kG, 0.01 * r.hal.model()->body_subtreemass[1] * kG);
+  w.timestep_s = 0.005;
+  MujocoHal coarse(MujocoHalOptions{d, w, 0.1, {}});
+  ASSERT_EQ(coarse.init(halDescription(d, joints)), HalStatus::Ok) << coarse.lastError();
+  EXPECT_EQ(coarse.configure(), HalStatus::Error);
+  EXPECT_NE(std::string(coarse.lastError()).find("Euler"), std::string::npos) << coarse.lastError();
+  EXPECT_NE(std::string(coarse.lastError()).find("HIP"), std::string::npos) << coarse.lastError();
+}
+
 TEST(MujocoHal, RaisedGroundIsWhereTheRobotIsPlaced) {
   const RobotDescription d = sim::test_robot::description();
   sim::WorldOptions w;

@@ -145,8 +145,31 @@ struct Rig {
   Eigen::Vector3d solePosition() const {
     return Eigen::Vector3d(d->site_xpos[3 * sole_site], d->site_xpos[3 * sole_site + 1], d->site_xpos[3 * sole_site + 2]);
   }
+  /// A pad's compression: the penetration of its deepest contact (0 when it touches nothing).
   double padCompression(const SolePad& p) const {
-    return d->qpos[m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, p.joint.c_str())]];
+    const int g = mj_name2id(m, mjOBJ_GEOM, p.geom.c_str());
+    double c = 0.0;
+    for (int k = 0; k < d->ncon; ++k)
+      if (d->contact[k].geom1 == g || d->contact[k].geom2 == g) c = std::max(c, -d->contact[k].dist);
+    return c;
+  }
+  int padContacts(const SolePad& p) const {
+    const int g = mj_name2id(m, mjOBJ_GEOM, p.geom.c_str());
+    int n = 0;
+    for (int k = 0; k < d->ncon; ++k) n += d->contact[k].geom1 == g || d->contact[k].geom2 == g;
+    return n;
+  }
+  /// Force the ground exerts on one pad along its contact normal [N].
+  double padNormalForce(const SolePad& p) const {
+    const int g = mj_name2id(m, mjOBJ_GEOM, p.geom.c_str());
+    double f = 0.0;
+    for (int c = 0; c < d->ncon; ++c)
+      if (d->contact[c].geom1 == g || d->contact[c].geom2 == g) {
+        mjtNum fc[6];
+        mj_contactForce(m, d, c, fc);
+        f += fc[0];
+      }
+    return f;
   }
   /// Vertical (world z) force the ground exerts on one pad [N].
   double padForce(const SolePad& p) const {
@@ -173,56 +196,113 @@ struct Rig {
   }
 };
 
-TEST(SoftSole, GridStiffnessMatchesTheElasticBlock) {
+TEST(SoftSole, PadLayoutsMatchTheElasticBlock) {
   const SoleGeometry sole{0.112, 0.065, 0.7};
   SoftSoleOptions o;
   const double l = 0.224, w = 0.13, h = o.thickness_m, e = o.young_modulus_Pa;
   // The block (DESIGN.md section 3): k_z = E A / h, roll E l w^3 / (12 h), pitch E w l^3 / (12 h).
+  // Default: 3 x 3 nodes on the edges and corners, Simpson weights 1/6, 4/6, 1/6 per axis:
+  // exact, since Simpson's rule integrates x^2 exactly.
+  ASSERT_EQ(o.layout, PadLayout::Nodes);
   const std::vector<SolePad> pads = layoutSolePads(sole, o);
-  const SoleModel sm = computeSoleModel(sole, o, pads, 0.001);
+  ASSERT_EQ(pads.size(), 9u);
+  const SoleModel sm = computeSoleModel(sole, o, pads);
   EXPECT_NEAR(sm.analytic_vertical_N_per_m, e * l * w / h, 1e-6 * sm.analytic_vertical_N_per_m);
   EXPECT_NEAR(sm.analytic_roll_Nm_per_rad, e * l * w * w * w / (12 * h), 1e-9 * sm.analytic_roll_Nm_per_rad);
   EXPECT_NEAR(sm.analytic_pitch_Nm_per_rad, e * w * l * l * l / (12 * h), 1e-9 * sm.analytic_pitch_Nm_per_rad);
-  // Vertical: exact for any grid (tributary areas tile the sole).
   EXPECT_NEAR(sm.vertical_N_per_m, sm.analytic_vertical_N_per_m, 1e-9 * sm.vertical_N_per_m);
-  // Rotational: n equal cells across give exactly (1 - 1/n^2) of the block.
-  EXPECT_NEAR(sm.roll_Nm_per_rad / sm.analytic_roll_Nm_per_rad, 1.0 - 1.0 / 25.0, 1e-9);
-  EXPECT_NEAR(sm.pitch_Nm_per_rad / sm.analytic_pitch_Nm_per_rad, 1.0 - 1.0 / 64.0, 1e-9);
-  // ... and the block in the continuum limit.
-  SoftSoleOptions fine = o;
+  EXPECT_NEAR(sm.roll_Nm_per_rad, sm.analytic_roll_Nm_per_rad, 1e-9 * sm.roll_Nm_per_rad);
+  EXPECT_NEAR(sm.pitch_Nm_per_rad, sm.analytic_pitch_Nm_per_rad, 1e-9 * sm.pitch_Nm_per_rad);
+  // The pads reach the sole's edges and corners (the CoP can too); the corner pad carries
+  // 1/36 of the sole, the centre 16/36.
+  double x_max = 0.0, y_max = 0.0;
+  for (const SolePad& p : pads) {
+    x_max = std::max(x_max, std::abs(p.x_m));
+    y_max = std::max(y_max, std::abs(p.y_m));
+    EXPECT_NEAR(p.stiffness_N_per_m, e * p.area_m2 / h, 1e-9 * p.stiffness_N_per_m);
+    EXPECT_NEAR(p.damping_Ns_per_m, o.retardation_time_s * p.stiffness_N_per_m, 1e-12 * p.stiffness_N_per_m);
+  }
+  EXPECT_DOUBLE_EQ(x_max, 0.112);
+  EXPECT_DOUBLE_EQ(y_max, 0.065);
+  EXPECT_NEAR(sm.pad_stiffness_N_per_m, sm.vertical_N_per_m * 16.0 / 36.0, 1e-9 * sm.vertical_N_per_m);
+  // Today's calibration (8 x 5 equal cells, the model before) is within 5 % of it.
+  SoftSoleOptions cells = o;
+  cells.layout = PadLayout::Cells;
+  cells.pads_x = 8;
+  cells.pads_y = 5;
+  const SoleModel sc = computeSoleModel(sole, cells, layoutSolePads(sole, cells));
+  EXPECT_NEAR(sc.vertical_N_per_m, 310613.3, 0.1);
+  EXPECT_NEAR(sc.roll_Nm_per_rad, 419.95, 0.01);
+  EXPECT_NEAR(sc.pitch_Nm_per_rad, 1278.48, 0.01);
+  EXPECT_NEAR(sm.roll_Nm_per_rad / sc.roll_Nm_per_rad, 1.0, 0.05);
+  EXPECT_NEAR(sm.pitch_Nm_per_rad / sc.pitch_Nm_per_rad, 1.0, 0.05);
+  // Cells: n equal cells across give exactly (1 - 1/n^2) of the block, the block in the limit.
+  EXPECT_NEAR(sc.vertical_N_per_m, sc.analytic_vertical_N_per_m, 1e-9 * sc.vertical_N_per_m);
+  EXPECT_NEAR(sc.roll_Nm_per_rad / sc.analytic_roll_Nm_per_rad, 1.0 - 1.0 / 25.0, 1e-9);
+  EXPECT_NEAR(sc.pitch_Nm_per_rad / sc.analytic_pitch_Nm_per_rad, 1.0 - 1.0 / 64.0, 1e-9);
+  SoftSoleOptions fine = cells;
   fine.pads_x = fine.pads_y = 40;
-  const SoleModel sf = computeSoleModel(sole, fine, layoutSolePads(sole, fine), 0.0001);
+  const SoleModel sf = computeSoleModel(sole, fine, layoutSolePads(sole, fine));
   EXPECT_NEAR(sf.roll_Nm_per_rad / sf.analytic_roll_Nm_per_rad, 1.0, 1e-3);
   EXPECT_NEAR(sf.pitch_Nm_per_rad / sf.analytic_pitch_Nm_per_rad, 1.0, 1e-3);
-  // The pad mode is stepped well inside the semi-implicit Euler bound.
-  EXPECT_LE(sm.pad_omega_dt, 0.5);
-  EXPECT_GT(sm.pad_armature_kg, 0.0);
+  // Composite Simpson on more nodes is exact too.
+  SoftSoleOptions nodes5 = o;
+  nodes5.pads_x = 7;
+  nodes5.pads_y = 5;
+  const SoleModel s5 = computeSoleModel(sole, nodes5, layoutSolePads(sole, nodes5));
+  EXPECT_NEAR(s5.roll_Nm_per_rad / s5.analytic_roll_Nm_per_rad, 1.0, 1e-12);
+  EXPECT_NEAR(s5.pitch_Nm_per_rad / s5.analytic_pitch_Nm_per_rad, 1.0, 1e-12);
+  EXPECT_NEAR(s5.vertical_N_per_m / s5.analytic_vertical_N_per_m, 1.0, 1e-12);
 }
 
-TEST(SoftSole, StiffPadsAreRejectedAtBuildTime) {
-  WorldOptions o = softOptions();
-  o.soft_sole.pad_armature_kg = 0.0;  // bare 2.5 g pads at 1 ms: omega dt > 1
-  try {
-    buildWorldFromUrdfString(rigUrdf(), "sole_rig.urdf", rigDescription(), o);
-    FAIL() << "accepted pads the Euler step cannot integrate";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("max_pad_omega_dt"), std::string::npos) << e.what();
-  }
+TEST(SoftSole, BadPadOptionsAreRejectedWithTheirName) {
+  const SoleGeometry sole{0.112, 0.065, 0.7};
+  auto error = [&](const SoftSoleOptions& o) -> std::string {
+    try {
+      layoutSolePads(sole, o);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  SoftSoleOptions o;
+  o.pads_x = 4;  // Simpson needs an odd count
+  EXPECT_NE(error(o).find("odd"), std::string::npos) << error(o);
+  o = SoftSoleOptions{};
+  o.layout = PadLayout::Cells;
+  o.pads_y = 1;
+  EXPECT_NE(error(o).find("pads_x and pads_y"), std::string::npos) << error(o);
+  o = SoftSoleOptions{};
+  o.pad_radius_m = 0.05;  // larger than the 30 mm layer
+  EXPECT_NE(error(o).find("pad_radius_m"), std::string::npos) << error(o);
+  o = SoftSoleOptions{};
+  o.contact_impedance = 0.9;
+  EXPECT_NE(error(o).find("contact_impedance"), std::string::npos) << error(o);
+  o = SoftSoleOptions{};
+  o.friction_stiction_speed_mps = 0.0;
+  EXPECT_NE(error(o).find("friction_stiction_speed_mps"), std::string::npos) << error(o);
 }
 
-TEST(SoftSole, MassIsKeptAndPadsTouchOnlyTheGround) {
+TEST(SoftSole, MassIsKeptPadsAddNoDofAndTouchOnlyTheGround) {
   const WorldOptions o = softOptions();
   Rig rig(o);
   const int root = mj_name2id(rig.m, mjOBJ_BODY, "body");
   EXPECT_NEAR(rig.m->body_subtreemass[root], 1.0 + 2 * 0.578, 1e-12);
   EXPECT_NEAR(rig.world.total_mass_kg, 1.0 + 2 * 0.578, 1e-12);
   const int foot = mj_name2id(rig.m, mjOBJ_BODY, "l_foot");
-  EXPECT_NEAR(rig.m->body_mass[foot], 0.578 - o.soft_sole.pads_mass_kg, 1e-12);
-  ASSERT_EQ(rig.world.sole_pads[0].size(), 40u);
+  EXPECT_NEAR(rig.m->body_mass[foot], 0.578, 1e-12);  // the pads weigh nothing
+  ASSERT_EQ(rig.world.sole_pads[0].size(), 9u);
+  // No DOF, no body: the floating block is the only DOF of the rig, as with rigid soles.
+  EXPECT_EQ(rig.m->nv, 6);
+  WorldOptions rigid = o;
+  rigid.sole = SoleKind::RigidFootBox;
+  const WorldModel rw = buildWorldFromUrdfString(rigUrdf(), "sole_rig.urdf", rigDescription(), rigid);
+  EXPECT_EQ(static_cast<int>(rw.frames.size()), rig.m->nbody - 1);
   // The pads' geoms touch the ground geoms only: not each other, not the foot.
   const int pad = mj_name2id(rig.m, mjOBJ_GEOM, rig.world.sole_pads[0][0].geom.c_str());
   const int other = mj_name2id(rig.m, mjOBJ_GEOM, rig.world.sole_pads[0][1].geom.c_str());
   const int ground = mj_name2id(rig.m, mjOBJ_GEOM, kGroundGeomName);
+  EXPECT_EQ(rig.m->geom_bodyid[pad], rig.sole_body);
   auto collide = [&](int a, int b) {
     return (rig.m->geom_contype[a] & rig.m->geom_conaffinity[b]) ||
            (rig.m->geom_contype[b] & rig.m->geom_conaffinity[a]);
@@ -236,6 +316,59 @@ TEST(SoftSole, MassIsKeptAndPadsTouchOnlyTheGround) {
   }
   // Unloaded: pads just touching, the sole frame one thickness above the ground.
   EXPECT_NEAR(rig.solePosition().z(), o.soft_sole.thickness_m, 1e-12);
+}
+
+TEST(SoftSole, EachPadContactIsItsSpringAndDamper) {
+  // Loaded and at rest, every pad pushes with k_i times its penetration; moving into the
+  // ground at v, with c_i v more (the damper), at the same penetration.
+  Rig rig(softOptions());
+  rig.load(Eigen::Vector3d(0, 0, -250.0), Eigen::Vector3d(0.5, -1.0, 0.0));
+  double total = 0.0;
+  for (const SolePad& p : rig.world.sole_pads[0]) {
+    ASSERT_EQ(rig.padContacts(p), 1) << p.geom;
+    const double f = rig.padNormalForce(p);
+    total += f;
+    EXPECT_NEAR(f, p.stiffness_N_per_m * rig.padCompression(p), 1e-3 * f + 1e-3) << p.geom;
+  }
+  EXPECT_NEAR(total, 250.0, 0.01 * 250.0);
+  std::vector<double> at_rest;
+  for (const SolePad& p : rig.world.sole_pads[0]) at_rest.push_back(rig.padNormalForce(p));
+  const double v = 0.01;  // m/s down, along the sole normal (the sole is level)
+  const Eigen::Vector3d v_world = rig.soleRotation() * Eigen::Vector3d(0, 0, -v);
+  for (int a = 0; a < 3; ++a) rig.d->qvel[a] = v_world[a];
+  for (int a = 3; a < 6; ++a) rig.d->qvel[a] = 0.0;
+  mj_forward(rig.m, rig.d);
+  for (size_t i = 0; i < rig.world.sole_pads[0].size(); ++i) {
+    const SolePad& p = rig.world.sole_pads[0][i];
+    EXPECT_NEAR(rig.padNormalForce(p) - at_rest[i], p.damping_Ns_per_m * v, 0.01 * p.damping_Ns_per_m * v) << p.geom;
+  }
+}
+
+TEST(SoftSole, FrictionSticksBelowTheConeAndSlidesBeyond) {
+  // 200 N along the sole normal and a sideways force: at 0.3 of the friction cone the sole
+  // creeps at about 0.3 of the stiction speed; beyond the cone it slides.
+  const WorldOptions o = softOptions();
+  const double mu = rigDescription().sole.friction;
+  const double v_s = o.soft_sole.friction_stiction_speed_mps;
+  for (double ratio : {0.3, 1.2}) {
+    Rig rig(o);
+    rig.load(Eigen::Vector3d(0, 0, -200.0), Eigen::Vector3d::Zero());
+    // The sole's bottom under the sole frame: what slides (the sole frame, one thickness
+    // above it, also moves as the sideways force tilts the sole).
+    auto bottom = [&]() -> Eigen::Vector3d { return rig.solePosition() + rig.soleRotation() * Eigen::Vector3d(0, 0, -o.soft_sole.thickness_m); };
+    const Eigen::Vector3d x0 = bottom();
+    const double seconds = 0.5;
+    rig.load(Eigen::Vector3d(ratio * mu * 200.0, 0, -200.0), Eigen::Vector3d::Zero(), seconds);
+    const Eigen::Vector3d moved = rig.soleRotation().transpose() * (bottom() - x0);
+    if (ratio < 1.0) {
+      EXPECT_LT(moved.x(), 2.0 * ratio * v_s * seconds) << "creeps faster than regularised Coulomb friction";
+      EXPECT_GT(moved.x(), 0.3 * ratio * v_s * seconds);
+      EXPECT_LT(std::abs(moved.y()), 0.1 * moved.x());
+    } else {
+      EXPECT_GT(moved.norm(), 0.1) << "still sticks beyond the friction cone";
+    }
+    std::printf("[ FRICTION ] %.1f of the cone: %.3f mm in %.1f s\n", ratio, 1e3 * moved.norm(), seconds);
+  }
 }
 
 TEST(SoftSole, VerticalCompressionIsLoadOverStiffness) {
@@ -253,7 +386,8 @@ TEST(SoftSole, VerticalCompressionIsLoadOverStiffness) {
 TEST(SoftSole, RollAndPitchStiffnessMatchTheSoleModel) {
   Rig rig(softOptions());
   const SoleModel& sm = rig.world.sole_model[0];
-  // Preloaded so that no pad lifts (CoP well inside the middle third), then a known moment.
+  // Preloaded so that no pad lifts (CoP inside the middle third: 1 cm of 2.2 across, 2.5 cm
+  // of 3.7 along; the pads are on the sole's edges), then a known moment.
   const double preload = 200.0;
   rig.load(Eigen::Vector3d(0, 0, -preload), Eigen::Vector3d::Zero());
   const Eigen::Vector2d rp0 = rig.rollPitch();
@@ -266,7 +400,7 @@ TEST(SoftSole, RollAndPitchStiffnessMatchTheSoleModel) {
   const double k_roll = roll_moment / rp_roll.x();
   EXPECT_NEAR(k_roll, sm.roll_Nm_per_rad, 0.025 * sm.roll_Nm_per_rad);
   EXPECT_LT(std::abs(rp_roll.y()), 0.01 * std::abs(rp_roll.x()));
-  const double pitch_moment = 8.0;
+  const double pitch_moment = 5.0;
   rig.load(Eigen::Vector3d(0, 0, -preload), Eigen::Vector3d(0, pitch_moment, 0));
   const Eigen::Vector2d rp_pitch = rig.rollPitch() - rp0;
   const double k_pitch = pitch_moment / rp_pitch.y();
@@ -279,8 +413,8 @@ TEST(SoftSole, RollAndPitchStiffnessMatchTheSoleModel) {
 
 TEST(SoftSole, OnALedgeOnlyTheSupportedPadsCarry) {
   // A board whose front edge runs under the sole, across it, between two pad rows (the
-  // pads' spheres stay clear of the edge): the rear 5 of 8 rows on the board, the front 3
-  // over the floor one board thickness lower. Not yawed: the edge is along world y.
+  // pads' spheres stay clear of the edge): the rear and middle rows on the board, the front
+  // row over the floor one board thickness lower. Not yawed: the edge is along world y.
   constexpr double kEdge = 0.028;  // sole frame x of the edge
   WorldOptions o = softOptions();
   o.terrain = TerrainKind::Plank;
@@ -306,10 +440,10 @@ TEST(SoftSole, OnALedgeOnlyTheSupportedPadsCarry) {
   for (const SolePad& p : rig.world.sole_pads[0]) {
     if (p.x_m < kEdge) {
       supported += rig.padForce(p);
-      EXPECT_GT(rig.padCompression(p), 0.0) << p.joint;
+      EXPECT_GT(rig.padCompression(p), 0.0) << p.geom;
     } else {
       unsupported += rig.padForce(p);
-      EXPECT_LT(std::abs(rig.padCompression(p)), 1e-5) << p.joint;
+      EXPECT_EQ(rig.padContacts(p), 0) << p.geom;
     }
   }
   EXPECT_NEAR(supported, load, 0.01 * load);
@@ -338,11 +472,13 @@ TEST(SoftSole, OnGravelEachPadMeetsItsOwnStone) {
     c_max = std::max(c_max, rig.padCompression(p));
   }
   EXPECT_NEAR(total, load, 0.01 * load);
-  // The stones' relief is several mm: the pads conform, unevenly.
-  EXPECT_GT(c_max - c_min, 0.002);
-  EXPECT_GE(touching, 5);
-  std::printf("[ GRAVEL   ] 200 N on one sole: %d of 40 pads touch, compression %.2f .. %.2f mm\n",
-              touching, 1e3 * c_min, 1e3 * c_max);
+  // The stones' relief is several mm: the pads conform, unevenly (level ground would
+  // compress every pad by load / k_z).
+  EXPECT_GT(c_max - c_min, 0.001);
+  EXPECT_GT(c_max, 1.5 * load / rig.world.sole_model[0].vertical_N_per_m);
+  EXPECT_GE(touching, 3);
+  std::printf("[ GRAVEL   ] 200 N on one sole: %d of %zu pads touch, compression %.2f .. %.2f mm\n",
+              touching, rig.world.sole_pads[0].size(), 1e3 * c_min, 1e3 * c_max);
 }
 
 // ---- the HRP-4 on soft soles ----------------------------------------------------------
@@ -434,7 +570,7 @@ TEST(SoftSole, Hrp4StandsOnSoftSolesOnFlatGround) {
     EXPECT_NEAR(s.truth.sole_mean_compression_m[k], f / k_z, 0.03 * f / k_z);
     EXPECT_NEAR(s.truth.sole_pose_world[k].translation().z(), w.soft_sole.thickness_m - f / k_z, 2e-4);
     EXPECT_GT(s.truth.sole_pose_world[k].linear()(2, 2), std::cos(0.01));
-    EXPECT_EQ(s.truth.pads_in_contact[k], 40);
+    EXPECT_EQ(s.truth.pads_in_contact[k], static_cast<int>(world.sole_pads[k].size()));
   }
   EXPECT_NEAR(load, s.total_mass_kg * kG, 0.01 * s.total_mass_kg * kG);
   EXPECT_NEAR(s.truth.sole_mean_compression_m[0], s.total_mass_kg * kG / 2 / k_z,

@@ -169,8 +169,9 @@ TEST(Terrain, PlankMeetsTheGravelAtItsMeanLevel) {
 
 TEST(Terrain, SphereCollisionWithTheGravelMatchesTheSurface) {
   // A free sphere (a pad's size) on a height field holding a gravel bed, put at many places
-  // just into the surface: the contact installSphereHfieldCollision() makes has the depth
-  // found by sampling GravelField::heightAt under the sphere, and its normal points up.
+  // just into the surface: installSphereHfieldCollision() makes one contact (a pad's spring
+  // is one spring, also in a valley between two stones), with the depth found by sampling
+  // GravelField::heightAt under the sphere, and its normal points up.
   const GravelOptions go = smallPatch(21);
   const GravelField f = generateGravel(go);
   const double top = *std::max_element(f.height_m.begin(), f.height_m.end());
@@ -196,7 +197,6 @@ TEST(Terrain, SphereCollisionWithTheGravelMatchesTheSurface) {
   installSphereHfieldCollision();
   mjData* d = mj_makeData(m);
   double worst = 0.0;
-  int two_contacts = 0;
   for (int k = 0; k < 60; ++k) {
     const double x = go.x_min_m + 0.03 + 0.0057 * k, y = go.y_min_m + 0.05 + 0.0031 * (k % 13);
     double touch_z = -1.0;  // sphere centre height at first touch, sampled
@@ -212,9 +212,7 @@ TEST(Terrain, SphereCollisionWithTheGravelMatchesTheSurface) {
     d->qpos[1] = y;
     d->qpos[2] = touch_z - depth;
     mj_forward(m, d);
-    ASSERT_GE(d->ncon, 1) << "no contact at " << x << ", " << y;
-    ASSERT_LE(d->ncon, 2);
-    two_contacts += d->ncon == 2;
+    ASSERT_EQ(d->ncon, 1) << "at " << x << ", " << y;
     // The exact signed gap: the distance from the centre to the nearest surface point
     // (sampled finely) less the radius.
     const double zc = touch_z - depth;
@@ -224,18 +222,13 @@ TEST(Terrain, SphereCollisionWithTheGravelMatchesTheSurface) {
         const double dz = zc - f.heightAt(x + ex, y + ey);
         nearest = std::min(nearest, std::sqrt(ex * ex + ey * ey + dz * dz));
       }
-    int deepest = 0;
-    for (int c = 0; c < d->ncon; ++c) {
-      if (d->contact[c].dist < d->contact[deepest].dist) deepest = c;
-      EXPECT_GT(d->contact[c].frame[2], 0.2);  // normal from the bed up into the sphere
-    }
-    EXPECT_LT(d->contact[deepest].dist, -0.3 * depth);
-    worst = std::max(worst, std::abs(d->contact[deepest].dist - (nearest - radius)));
+    EXPECT_GT(d->contact[0].frame[2], 0.2);  // normal from the bed up into the sphere
+    EXPECT_LT(d->contact[0].dist, -0.3 * depth);
+    worst = std::max(worst, std::abs(d->contact[0].dist - (nearest - radius)));
   }
   // Sampling on a 0.1 mm grid finds the nearest point to a few micrometres.
   EXPECT_LT(worst, 1e-5);
-  std::printf("[ GRAVEL   ] sphere-bed contact depth error %.1f um; %d of 60 placements touch two stones\n",
-              1e6 * worst, two_contacts);
+  std::printf("[ GRAVEL   ] sphere-bed contact depth error %.1f um\n", 1e6 * worst);
   mj_deleteData(d);
   mj_deleteModel(m);
 }

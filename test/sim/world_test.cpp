@@ -376,16 +376,28 @@ TEST(World, ClearErrors) {
   d.servo_overrides.emplace_back("l_foot_fixed", ServoModel{});
   EXPECT_NE(errorOf([&] { buildWorld(d, WorldOptions{}); }).find("l_foot_fixed"), std::string::npos);
 
-  // A servo the explicit Euler step cannot hold (kd h / armature = 3) is refused, and the
-  // implicit integrator accepts it.
+  // A servo the explicit Euler step cannot hold (kd h / armature = 3, and the knee's links
+  // add too little inertia) is refused once the model is compiled (the check needs its mass
+  // matrix), and the implicit integrator accepts it.
   d = test_robot::description();
   d.servo_overrides.emplace_back("L_KNEE_P", ServoModel{3000.0, 300.0, 0.1, 1.0});
-  const std::string e3 = errorOf([&] { buildWorld(d, WorldOptions{}); });
+  auto loadAndFinish = [&](const WorldOptions& o) {
+    const WorldModel w = buildWorld(d, o);
+    LoadedModel lm;
+    std::string err;
+    load(w, lm, err);
+    if (!lm.m) throw std::runtime_error(err);
+    finishLoadedModel(w, lm.m);
+  };
+  const std::string e3 = errorOf([&] { loadAndFinish(WorldOptions{}); });
   EXPECT_NE(e3.find("L_KNEE_P"), std::string::npos) << e3;
   EXPECT_NE(e3.find("Euler"), std::string::npos) << e3;
   WorldOptions implicit;
   implicit.integrator = Integrator::Implicit;
-  EXPECT_EQ(errorOf([&] { buildWorld(d, implicit); }), "(no error)");
+  EXPECT_EQ(errorOf([&] { loadAndFinish(implicit); }), "(no error)");
+  // The robot's own servos pass.
+  d = test_robot::description();
+  EXPECT_EQ(errorOf([&] { loadAndFinish(WorldOptions{}); }), "(no error)");
 
   WorldOptions o;
   o.timestep_s = 0.0;

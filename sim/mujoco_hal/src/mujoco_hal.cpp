@@ -1,6 +1,7 @@
 #include "softwalk/sim/mujoco_hal.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -306,14 +307,14 @@ HalStatus MujocoHal::configure() {
       return fail("configure: sole site or F/T body missing from the generated model");
   }
   geom_is_pad_.assign(static_cast<size_t>(model_->ngeom), 0);
+  pad_compression_.assign(static_cast<size_t>(model_->ngeom), 0.0);
   for (Side s : kSides) {
     const auto k = static_cast<size_t>(index(s));
-    pad_qpos_adr_[k].clear();
+    pad_geoms_[k].clear();
     for (const sim::SolePad& p : world_.sole_pads[k]) {
-      const int j = mj_name2id(model_, mjOBJ_JOINT, p.joint.c_str());
       const int g = mj_name2id(model_, mjOBJ_GEOM, p.geom.c_str());
-      if (j < 0 || g < 0) return fail("configure: soft-sole pad missing from the generated model");
-      pad_qpos_adr_[k].push_back(model_->jnt_qposadr[j]);
+      if (g < 0) return fail("configure: soft-sole pad missing from the generated model");
+      pad_geoms_[k].push_back(g);
       geom_is_pad_[static_cast<size_t>(g)] = 1;
     }
   }
@@ -336,6 +337,7 @@ HalStatus MujocoHal::configure() {
 
   // Servos unpowered until activate(); half-sitting, soles on the ground at the origin.
   physics_steps_ = 0;
+  stats_ = PhysicsStats{};
   failed_ = false;
   bad_qacc_count_ = 0;
   setServoGains(ServoMode::Off);
@@ -607,6 +609,10 @@ HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* jo
   applied.stamp_ns = clock_.nowNs();
 
   SinkScope scope(messages_);
+  const auto wall_start = std::chrono::steady_clock::now();
+  // Sensors are read only after the final forward pass: the substeps skip them.
+  const int disable_flags = model_->opt.disableflags;
+  model_->opt.disableflags = disable_flags | mjDSBL_SENSOR;
   try {
     for (int k = 0; k < substeps_; ++k) {
       if (k == 0 && model_->opt.integrator == mjINT_EULER) {
@@ -621,15 +627,33 @@ HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* jo
         mj_step(model_, data_);
       }
       ++physics_steps_;
+      ++stats_.steps;
+      stats_.contacts_sum += data_->ncon;
+      stats_.contacts_max = std::max(stats_.contacts_max, data_->ncon);
+      stats_.rows_sum += data_->nefc;
+      stats_.rows_max = std::max(stats_.rows_max, data_->nefc);
+      for (int c = 0; c < data_->ncon; ++c) {
+        const int adr = data_->contact[c].efc_address;
+        stats_.sliding_sum += adr >= 0 && data_->efc_state[adr] == mjCNSTRSTATE_CONE;
+      }
+      stats_.iterations_sum += data_->solver_iter;
+      stats_.iterations_max = std::max(stats_.iterations_max, data_->solver_iter);
     }
-    // Sensors for the next read(): mj_step evaluates them before integrating, i.e. one
+    // Sensors for the next read(): mj_step would evaluate them before integrating, i.e. one
     // physics step stale; one more forward pass makes them match the state read() reports.
+    // (The next write() reuses its position and velocity stages.)
+    model_->opt.disableflags = disable_flags;
     mj_forward(model_, data_);
+    ++stats_.forward_passes;
+    stats_.iterations_sum += data_->solver_iter;
+    stats_.iterations_max = std::max(stats_.iterations_max, data_->solver_iter);
   } catch (const std::exception& e) {
+    model_->opt.disableflags = disable_flags;
     failed_ = true;
     error_.set("write: %s", e.what());
     return HalStatus::Error;
   }
+  stats_.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   // MuJoCo resets the state itself when the accelerations blow up: a failed simulation.
   if (data_->warning[mjWARN_BADQACC].number != bad_qacc_count_) {
     bad_qacc_count_ = data_->warning[mjWARN_BADQACC].number;
@@ -668,14 +692,26 @@ void MujocoHal::groundTruth(SimGroundTruth& out) const {
     out.contact_force_world[k].setZero();
     out.contact_count[k] = 0;
     out.pads_in_contact[k] = 0;
+  }
+  // Pad compression: the penetration of its deepest contact (the pad's spring is the
+  // contact's), zero for a pad touching nothing.
+  for (size_t k = 0; k < 2; ++k)
+    for (int g : pad_geoms_[k]) pad_compression_[static_cast<size_t>(g)] = 0.0;
+  for (int c = 0; c < data_->ncon; ++c) {
+    const mjContact& con = data_->contact[c];
+    for (int g : {con.geom1, con.geom2})
+      if (geom_is_pad_[static_cast<size_t>(g)])
+        pad_compression_[static_cast<size_t>(g)] = std::max(pad_compression_[static_cast<size_t>(g)], -con.dist);
+  }
+  for (size_t k = 0; k < 2; ++k) {
     double sum = 0.0;
     double largest = 0.0;
-    for (int adr : pad_qpos_adr_[k]) {
-      sum += data_->qpos[adr];
-      largest = std::max(largest, data_->qpos[adr]);
+    for (int g : pad_geoms_[k]) {
+      sum += pad_compression_[static_cast<size_t>(g)];
+      largest = std::max(largest, pad_compression_[static_cast<size_t>(g)]);
     }
     out.sole_mean_compression_m[k] =
-        pad_qpos_adr_[k].empty() ? 0.0 : sum / static_cast<double>(pad_qpos_adr_[k].size());
+        pad_geoms_[k].empty() ? 0.0 : sum / static_cast<double>(pad_geoms_[k].size());
     out.sole_max_compression_m[k] = largest;
   }
   // Pads touching: count each pad geom once, however many contact points it has.

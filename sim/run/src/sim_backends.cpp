@@ -46,6 +46,20 @@ class SimBase : public SimBackend {
                                        {"pitch_Nm_per_rad", sole.pitch_Nm_per_rad},
                                        {"thickness_m", scenario_.soles.thickness_m}});
     }
+    // What the physics cost: per physics step, the contacts, constraint rows and solver
+    // iterations (deterministic), and the wall time (physics_wall_time_s, not).
+    const hal::MujocoHal::PhysicsStats& p = sim_.physicsStats();
+    const double steps = p.steps > 0 ? static_cast<double>(p.steps) : 1.0;
+    const double solves = static_cast<double>(p.steps + p.forward_passes > 0 ? p.steps + p.forward_passes : 1);
+    summary.setObject("physics", {{"steps", static_cast<double>(p.steps)},
+                                  {"mean_contacts", static_cast<double>(p.contacts_sum) / steps},
+                                  {"max_contacts", p.contacts_max},
+                                  {"mean_sliding_contacts", static_cast<double>(p.sliding_sum) / steps},
+                                  {"mean_constraint_rows", static_cast<double>(p.rows_sum) / steps},
+                                  {"max_constraint_rows", p.rows_max},
+                                  {"mean_solver_iterations", static_cast<double>(p.iterations_sum) / solves},
+                                  {"max_solver_iterations", p.iterations_max}});
+    summary.set("physics_wall_time_s", p.wall_s);
   }
 
  protected:

@@ -27,16 +27,33 @@ class WorldKeys final : public ScenarioExtension {
     // The pads model the material the controller also reads (kind, E, nu, thickness).
     // Rigid soles keep the default pad options (unused by a rigid foot).
     const SoleMaterialConfig& m = so_far.soles;
-    const int pads_x = soles.getInt("pads_x", 8, 1, 40);
-    const int pads_y = soles.getInt("pads_y", 5, 1, 40);
+    const SoftSoleOptions defaults;
+    const std::string layout = soles.getChoice("layout", {"nodes", "cells"}, toString(defaults.layout));
+    const PadLayout pad_layout = layout == "cells" ? PadLayout::Cells : PadLayout::Nodes;
+    const int pads_x = soles.getInt("pads_x", defaults.pads_x, 2, 41);
+    const int pads_y = soles.getInt("pads_y", defaults.pads_y, 2, 41);
+    if (pad_layout == PadLayout::Nodes) {
+      if (pads_x % 2 == 0)
+        soles.fail("pads_x", "an odd count in [3, 41] with layout: nodes (Simpson weights)", std::to_string(pads_x));
+      if (pads_y % 2 == 0)
+        soles.fail("pads_y", "an odd count in [3, 41] with layout: nodes (Simpson weights)", std::to_string(pads_y));
+    } else {
+      if (pads_x > 40) soles.fail("pads_x", "a count in [2, 40] with layout: cells", std::to_string(pads_x));
+      if (pads_y > 40) soles.fail("pads_y", "a count in [2, 40] with layout: cells", std::to_string(pads_y));
+    }
+    const double pad_radius = soles.getDouble("pad_radius_m", defaults.pad_radius_m, 0.001, 0.1);
     if (m.kind != softwalk::SoleKind::Soft) return;
+    if (pad_radius > m.thickness_m)
+      soles.fail("pad_radius_m", "a radius no larger than thickness_m", std::to_string(pad_radius));
     s_.world.sole = sim::SoleKind::SoftPads;
     SoftSoleOptions& o = s_.world.soft_sole;
     o.young_modulus_Pa = m.young_modulus_Pa;
     o.poisson_ratio = m.poisson_ratio;
     o.thickness_m = m.thickness_m;
+    o.layout = pad_layout;
     o.pads_x = pads_x;
     o.pads_y = pads_y;
+    o.pad_radius_m = pad_radius;
   }
 
   void readTopLevel(config::YamlReader& root, const Scenario& so_far) override {

@@ -28,4 +28,12 @@ const char* toString(SoleKind kind) {
   return "unknown";
 }
 
+const char* toString(PadLayout layout) {
+  switch (layout) {
+    case PadLayout::Cells: return "cells";
+    case PadLayout::Nodes: return "nodes";
+  }
+  return "unknown";
+}
+
 }  // namespace softwalk::sim

@@ -152,12 +152,17 @@ GravelField generateGravel(const GravelOptions& o) {
 // penetration query per triangle prism under it and one contact per penetrated prism (up to
 // mjMAXCONPAIR). For the soft soles' pad spheres on a 2.5 mm gravel grid that is ~4
 // contacts per pad and about 3 ms of collision per step. The sphere needs no MPR: the
-// closest point of each triangle to the centre is exact and cheap. This collider returns
-// the closest point (and a second one on another stone, when the sphere sits in a valley
-// and touches both), so a pad makes one or two contacts. It handles every sphere-hfield
-// pair of the process (not only softwalk's), on the same triangles as GravelField::heightAt;
-// the height field's vertical side walls are not collided (a sphere beyond the grid's edge
-// falls through to whatever is below: here the floor plane).
+// closest point of each triangle to the centre is exact and cheap. This collider makes one
+// contact per sphere: at the closest point, or, when the sphere sits in a valley and also
+// penetrates another stone (a point at least a radius away from the closest one), one
+// contact that stands for both: the depth of the deeper, normal and point the
+// penetration-weighted mean of the two (continuous as the second stone comes and goes).
+// One contact per pad keeps a pad's spring one spring (a pad's contact is its foam, see
+// soft_sole.cpp: two full-stiffness contacts would make a pad in a valley twice as stiff).
+// It handles every sphere-hfield pair of the process (not only softwalk's), on the same
+// triangles as GravelField::heightAt; the height field's vertical side walls are not
+// collided (a sphere beyond the grid's edge falls through to whatever is below: here the
+// floor plane).
 
 namespace {
 
@@ -264,25 +269,55 @@ int collideHfieldSphere(const mjModel* m, const mjData* d, mjContact* con, int g
   };
   Candidate touches[kMaxTouches];
   int count = 0;
-  for (int r = r0; r <= r1; ++r)
-    for (int c = c0; c <= c1; ++c) {
-      const Eigen::Vector3d v00 = vertex(r, c), v01 = vertex(r, c + 1);
-      const Eigen::Vector3d v10 = vertex(r + 1, c), v11 = vertex(r + 1, c + 1);
-      // Skip cells the sphere (grown by the margin) cannot reach: horizontally too far, or
-      // all four corners below the lowest point of the sphere over the cell.
-      const double ex = std::max({0.0, v00.x() - p.x(), p.x() - v01.x()});
-      const double ey = std::max({0.0, v00.y() - p.y(), p.y() - v10.y()});
+  // Cells are rejected on their heights first (a few instructions), then on the exact lowest
+  // point of the sphere over the cell, then per triangle; few cells reach the closest-point
+  // computation.
+  const double zscale = size[2];
+  const double reach2 = reach * reach;
+  const double z_bottom = p.z() - reach;  // lowest point of the grown sphere
+  for (int r = r0; r <= r1; ++r) {
+    const float* row0 = data + r * ncol;
+    const float* row1 = row0 + ncol;
+    const double y0 = -size[1] + r * dy;
+    const double ey = std::max({0.0, y0 - p.y(), p.y() - (y0 + dy)});
+    if (ey > reach) continue;
+    // Columns whose cells the sphere's disc of radius sqrt(reach^2 - ey^2) can reach.
+    const double half = std::sqrt(reach2 - ey * ey);
+    const int cr0 = std::max(c0, static_cast<int>(std::floor((p.x() - half + size[0]) / dx)));
+    const int cr1 = std::min(c1, static_cast<int>(std::floor((p.x() + half + size[0]) / dx)));
+    if (cr0 > cr1) continue;
+    // Corner heights slide along the row: each is loaded and scaled once.
+    double z00 = row0[cr0] * zscale, z10 = row1[cr0] * zscale;
+    for (int c = cr0; c <= cr1; ++c) {
+      const double z01 = row0[c + 1] * zscale, z11 = row1[c + 1] * zscale;
+      const double zl = std::max(z00, z10), zr = std::max(z01, z11);
+      const double zmax = std::max(zl, zr);
+      if (zmax < z_bottom) {
+        z00 = z01;
+        z10 = z11;
+        continue;
+      }
+      // Horizontally too far, or all four corners below the sphere's lowest point over the cell.
+      const double x0 = -size[0] + c * dx;
+      const double ex = std::max({0.0, x0 - p.x(), p.x() - (x0 + dx)});
       const double exy2 = ex * ex + ey * ey;
-      if (exy2 > reach * reach) continue;
-      const double lowest = p.z() - std::sqrt(reach * reach - exy2);
-      if (std::max(std::max(v00.z(), v01.z()), std::max(v10.z(), v11.z())) < lowest) continue;
+      const double lowest = exy2 <= reach2 ? p.z() - std::sqrt(reach2 - exy2) : std::numeric_limits<double>::infinity();
+      if (zmax < lowest) {
+        z00 = z01;
+        z10 = z11;
+        continue;
+      }
+      const Eigen::Vector3d v00(x0, y0, z00), v01(x0 + dx, y0, z01);
+      const Eigen::Vector3d v10(x0, y0 + dy, z10), v11(x0 + dx, y0 + dy, z11);
       // The cell's two triangles, split along (r, c)-(r+1, c+1) as GravelField::heightAt.
       const Eigen::Vector3d* tris[2][3] = {{&v00, &v01, &v11}, {&v00, &v11, &v10}};
       for (const auto& tri : tris) {
+        if (std::max(std::max(tri[0]->z(), tri[1]->z()), tri[2]->z()) < lowest) continue;
         const Eigen::Vector3d q = closestOnTriangle(p, *tri[0], *tri[1], *tri[2]);
         const Eigen::Vector3d gap = p - q;
-        const double len = gap.norm();
-        if (len - radius > margin || len < 1e-12) continue;
+        const double len2 = gap.squaredNorm();
+        if (len2 > reach2 || len2 < 1e-24) continue;
+        const double len = std::sqrt(len2);
         const double dist = len - radius;
         if (count < kMaxTouches) {
           Candidate& t = touches[count++];
@@ -298,7 +333,10 @@ int collideHfieldSphere(const mjModel* m, const mjData* d, mjContact* con, int g
           best.normal = gap / len;
         }
       }
+      z00 = z01;
+      z10 = z11;
     }
+  }
   if (!std::isfinite(best.dist)) return 0;
   for (int i = 0; i < count; ++i) {
     const Candidate& t = touches[i];
@@ -309,10 +347,17 @@ int collideHfieldSphere(const mjModel* m, const mjData* d, mjContact* con, int g
       second.normal = Eigen::Vector3d(t.normal[0], t.normal[1], t.normal[2]);
     }
   }
+  if (std::isfinite(second.dist) && second.dist < 0.0 && best.dist < 0.0) {
+    const double w1 = -best.dist, w2 = -second.dist;
+    Touch both;
+    both.dist = best.dist;
+    both.normal = (w1 * best.normal + w2 * second.normal).normalized();
+    both.point = (w1 * best.point + w2 * second.point) / (w1 + w2);
+    fillContact(con[0], both, radius, R, origin);
+    return 1;
+  }
   fillContact(con[0], best, radius, R, origin);
-  if (!std::isfinite(second.dist)) return 1;
-  fillContact(con[1], second, radius, R, origin);
-  return 2;
+  return 1;
 }
 
 }  // namespace

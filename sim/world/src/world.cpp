@@ -15,23 +15,23 @@
 //   - Integrator: semi-implicit Euler by default. MuJoCo's Euler treats joint damping
 //     implicitly but actuator forces (the servo's kd) explicitly. Its implicit integrator
 //     treats kd implicitly too but costs about twice as much per step on this model
-//     (it differentiates the whole velocity-dependent force). Both are explicit in the
-//     servo's kp. For m q'' = -kp q - kd q' stepped semi-implicitly with step h, stability
-//     needs 2 b + a < 4 with a = kp h^2 / m, b = kd h / m. The joint's effective inertia is
-//     at least its armature (the link inertia only adds to the mass matrix), so
-//     2 b + a <= 2 with m = armature is a sufficient bound with a factor-2 margin;
-//     buildWorld() rejects Euler for servos outside it (choose Integrator::Implicit or a
-//     smaller step). HRP-4's servos are far inside (2b + a ~ 1.1 for the hips at 1 ms).
+//     (MuJoCo 2.2 differentiates the whole velocity-dependent force, RNE included). Both are
+//     explicit in the servo's kp. For m q'' = -kp q - kd q' stepped semi-implicitly with step
+//     h, stability needs 2 b + a < 4 with a = kp h^2 / m, b = kd h / m; for the robot, m is
+//     the free-floating mass matrix at half-sitting (checkEulerStability(), called by
+//     finishLoadedModel(): it rejects Euler above 2 b + a = 3; HRP-4: 0.93 at 1 ms, 2.37 at
+//     2.5 ms).
 //   - Solver Newton with elliptic friction cones: Newton converges in a few iterations on
 //     the small contact problems of two feet, and elliptic cones are the exact Coulomb
-//     cone (pyramids bias the tangential force). Jacobians "auto": dense for the rigid-sole
-//     robot (nv ~ 40, sparse does not pay), sparse with soft soles (nv ~ 120, every pad a
-//     leaf DOF: about twice as fast as dense).
+//     cone (pyramids bias the tangential force, and could not separate the soft soles'
+//     normal softness from their friction). Sparse Jacobians: about half the solver's cost
+//     of dense ones at nv = 36 (the feet's contact rows touch the floating base and one leg),
+//     and no slower for the rigid-sole robot.
 //   - Contacts: only foot geoms and the ground take part (contype/conaffinity bits in
 //     world.hpp); every other collision geom is kept for display with contype = conaffinity
 //     = 0. Friction = RobotDescription::sole.friction on both foot and ground (MuJoCo uses
-//     the larger of the two). condim 3: torsional friction emerges from the several contact
-//     points of a flat sole.
+//     the larger of the two; the soft sole's pads have priority 1, so theirs). condim 3:
+//     torsional friction emerges from the several contact points of a flat sole.
 //   - njmax/nconmax are sized from the number of foot geoms (MuJoCo's memory grows with
 //     njmax squared).
 #include "softwalk/sim/world.hpp"
@@ -39,6 +39,7 @@
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <mujoco/mujoco.h>
 
@@ -49,6 +50,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -71,6 +73,13 @@ std::string num(double v) {
 }
 
 std::string vec3(double x, double y, double z) { return num(x) + " " + num(y) + " " + num(z); }
+
+/// Short formatting for messages.
+std::string fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.4g", v);
+  return buf;
+}
 
 std::string xmlEscape(const std::string& s) {
   std::string out;
@@ -180,9 +189,9 @@ TerrainXml emitTerrain(const WorldOptions& o, const GravelField& gravel, double 
                    vec3(gravel.x_min_m + 0.5 * span_x, gravel.y_min_m + 0.5 * span_y, o.flat.height_m) +
                    "\" rgba=\"0.55 0.52 0.48 1\" " + groundContactAttributes(friction, timeconst) + "/>\n";
     // Boxes: MuJoCo makes one contact per penetrated triangle prism, up to mjMAXCONPAIR
-    // per pair. Spheres: installSphereHfieldCollision() makes at most 2.
+    // per pair. Spheres: installSphereHfieldCollision() makes one.
     t.max_contacts_per_box += mjMAXCONPAIR;
-    t.max_contacts_per_sphere += 2;
+    t.max_contacts_per_sphere += 1;
   }
   return t;
 }
@@ -317,84 +326,34 @@ class RobotWriter {
       if (c) collectSubtree(c->name, out);
   }
 
-  /// SoleKind::SoftPads: the pad layout of each sole, and the foot link that gives up the
-  /// pads' mass (the nearest link with mass at or above the sole frame, below the sensor).
+  /// SoleKind::SoftPads: the pad layout of each sole.
   void classifySoftSoles() {
-    const SoftSoleOptions& so = options_.soft_sole;
-    for (Side s : kSides) {
-      const auto k = static_cast<size_t>(index(s));
-      pads_[k] = layoutSolePads(desc_.sole, so);
-      const double dx = 2.0 * desc_.sole.half_length_m / so.pads_x;
-      const double dy = 2.0 * desc_.sole.half_width_m / so.pads_y;
-      pad_radius_ = so.pad_radius_m > 0.0 ? so.pad_radius_m : 0.4 * std::min(dx, dy);
-      if (!(pad_radius_ <= so.thickness_m))
-        throw std::invalid_argument("world options: soft_sole.pad_radius_m must not exceed the "
-                                    "sole thickness");
-      Eigen::Isometry3d foot_to_sole = Eigen::Isometry3d::Identity();
-      std::string link = desc_.sole_frames[s];
-      for (;;) {
-        const auto l = model_.getLink(link);
-        if (l->inertial && l->inertial->mass > 0.0) break;
-        const auto pj = l->parent_joint;
-        if (!pj || pj->type != urdf::Joint::FIXED || !foot_links_[k].count(pj->parent_link_name))
-          throw std::invalid_argument(urdf_name_ + ": no link with mass fixed above sole frame \"" +
-                                      desc_.sole_frames[s] + "\" below its F/T sensor to carry the "
-                                      "soft sole's pads");
-        foot_to_sole = toIsometry(pj->parent_to_joint_origin_transform) * foot_to_sole;
-        link = pj->parent_link_name;
-      }
-      const double foot_mass = model_.getLink(link)->inertial->mass;
-      if (!(so.pads_mass_kg < 0.5 * foot_mass))
-        throw std::invalid_argument("world options: soft_sole.pads_mass_kg (" + num(so.pads_mass_kg) +
-                                    " kg) must be less than half the mass of foot link \"" + link +
-                                    "\" (" + num(foot_mass) + " kg), which gives it up");
-      Eigen::Vector3d centroid_sole = Eigen::Vector3d::Zero();
-      for (const SolePad& p : pads_[k]) centroid_sole += Eigen::Vector3d(p.x_m, p.y_m, 0.0);
-      centroid_sole /= static_cast<double>(pads_[k].size());
-      centroid_sole.z() = -(so.thickness_m - pad_radius_);
-      MassTransfer& t = mass_transfer_[link];
-      t.mass_kg += so.pads_mass_kg;
-      t.moment_kgm += so.pads_mass_kg * (foot_to_sole * centroid_sole);
-    }
+    for (Side s : kSides) pads_[static_cast<size_t>(index(s))] = layoutSolePads(desc_.sole, options_.soft_sole);
   }
 
-  /// Pad bodies under a sole frame's body (SoleKind::SoftPads).
+  /// Pad geoms on a sole frame's body (SoleKind::SoftPads): spheres fixed to the sole, no
+  /// mass, no DOF; their contacts are the calibrated springs and dampers. The solref written
+  /// here assumes a unit inverse weight; finishLoadedModel() sets the calibrated one from the
+  /// compiled model. Priority 1 (terrain: 0) makes the pad's contact parameters the pair's.
   void writePads(Side s, const std::string& ind, std::string& xml) {
     const auto k = static_cast<size_t>(index(s));
     const SoftSoleOptions& so = options_.soft_sole;
-    const SoleModel sm = computeSoleModel(desc_.sole, so, pads_[k], options_.timestep_s);
-    const double r = pad_radius_;
+    const double r = so.pad_radius_m;
     const double h = so.thickness_m;
-    const double timeconst = so.contact_timeconst_s > 0.0
-                                 ? std::max(so.contact_timeconst_s, 2.0 * options_.timestep_s)
-                                 : 2.0 * options_.timestep_s;
-    const double inertia = 0.4 * sm.pad_mass_kg * r * r;  // solid sphere
+    const double d = so.contact_impedance;
     const std::string& sole = desc_.sole_frames[s];
     int n = 0;
     for (SolePad& p : pads_[k]) {
-      const std::string base = sole + "_pad" + std::to_string(n++);
-      if (model_.getLink(base))
-        throw std::invalid_argument(urdf_name_ + ": link name \"" + base +
-                                    "\" is taken; the soft sole needs it for a pad");
-      p.body = base;
-      p.joint = base;
-      p.geom = base;
-      // Unloaded, the sphere's lowest point is h below the sole frame; the slide axis is
-      // the sole normal, q > 0 pushes the pad up into the foam (compression).
-      xml += ind + "<body name=\"" + xmlEscape(base) + "\" pos=\"" + vec3(p.x_m, p.y_m, -(h - r)) + "\">\n";
-      xml += ind + "  <inertial pos=\"0 0 0\" mass=\"" + num(sm.pad_mass_kg) + "\" diaginertia=\"" +
-             vec3(inertia, inertia, inertia) + "\"/>\n";
-      xml += ind + "  <joint name=\"" + xmlEscape(base) + "\" type=\"slide\" axis=\"0 0 1\" stiffness=\"" +
-             num(p.stiffness_N_per_m) + "\" springref=\"0\" damping=\"" + num(p.damping_Ns_per_m) +
-             "\" armature=\"" + num(sm.pad_armature_kg) + "\" limited=\"true\" range=\"" +
-             num(-0.25 * h) + " " + num(0.8 * h) + "\"/>\n";
-      xml += ind + "  <geom name=\"" + xmlEscape(base) + "\" type=\"sphere\" size=\"" + num(r) +
-             "\" contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
-             std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
-             num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(timeconst) +
-             " 1\" solimp=\"" + num(so.contact_impedance) + " " + num(so.contact_impedance) +
-             " 0.001 0.5 2\" rgba=\"0.2 0.6 0.3 1\"/>\n";
-      xml += ind + "</body>\n";
+      p.geom = sole + "_pad" + std::to_string(n++);
+      const PadContactParameters c = padContactParameters(p.stiffness_N_per_m, p.damping_Ns_per_m, d, 1.0);
+      // Unloaded, the sphere's lowest point is h below the sole frame.
+      xml += ind + "<geom name=\"" + xmlEscape(p.geom) + "\" type=\"sphere\" size=\"" + num(r) +
+             "\" pos=\"" + vec3(p.x_m, p.y_m, -(h - r)) + "\" contype=\"" + std::to_string(kFootContype) +
+             "\" conaffinity=\"" + std::to_string(kFootConaffinity) + "\" condim=\"3\" priority=\"1\" friction=\"" +
+             num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(c.solref[0]) + " " +
+             num(c.solref[1]) + "\" solimp=\"" + num(d) + " " + num(d) +
+             " 0.001 0.5 2\" user=\"1 " + num(so.friction_stiction_speed_mps) + " " + num(so.friction_timeconst_s) + " " +
+             num(p.stiffness_N_per_m) + "\" rgba=\"0.2 0.6 0.3 1\"/>\n";
       ++foot_geoms_[k];
       ++pad_count_;
     }
@@ -434,19 +393,9 @@ class RobotWriter {
       inertia_com << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
       // URDF gives the tensor in the inertial frame; MJCF fullinertia is in the body frame.
       const Eigen::Matrix3d r = toEigen(in.origin.rotation).toRotationMatrix();
-      Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
-      double mass = in.mass;
-      Eigen::Vector3d com(in.origin.position.x, in.origin.position.y, in.origin.position.z);
-      const auto transfer = mass_transfer_.find(link.name);
-      if (transfer != mass_transfer_.end()) {
-        // The soft sole's pads are part of the foot's URDF mass: the foot keeps the rest,
-        // with its COM moved so that foot + unloaded pads have the URDF's COM, and its
-        // inertia scaled with its mass (the pads' own inertia is negligible).
-        const double rest = mass - transfer->second.mass_kg;
-        com = (mass * com - transfer->second.moment_kgm) / rest;
-        i_body *= rest / mass;
-        mass = rest;
-      }
+      const Eigen::Matrix3d i_body = r * inertia_com * r.transpose();
+      const double mass = in.mass;
+      const Eigen::Vector3d com(in.origin.position.x, in.origin.position.y, in.origin.position.z);
       xml += ind + "  <inertial pos=\"" + vec3(com.x(), com.y(), com.z()) +
              "\" mass=\"" + num(mass) + "\" fullinertia=\"" +
              vec3(i_body(0, 0), i_body(1, 1), i_body(2, 2)) + " " +
@@ -535,19 +484,6 @@ class RobotWriter {
     if (!(a.servo.kp_Nm_per_rad > 0.0))
       throw std::invalid_argument("robot description: servo kp of joint \"" + j.name +
                                   "\" must be > 0 (position servo)");
-    if (options_.integrator == Integrator::Euler) {
-      const double m = a.servo.armature_kgm2;
-      const double h = options_.timestep_s;
-      const double bound = m > 0.0 ? 2.0 * a.servo.kd_Nms_per_rad * h / m + a.servo.kp_Nm_per_rad * h * h / m
-                                   : std::numeric_limits<double>::infinity();
-      if (!(bound <= 2.0))
-        throw std::invalid_argument(
-            "robot description: servo of joint \"" + j.name + "\" (kp " + num(a.servo.kp_Nm_per_rad) +
-            ", kd " + num(a.servo.kd_Nms_per_rad) + ", armature " + num(m) +
-            ") is not stable under the Euler integrator at a " + num(h) +
-            " s step: need 2 kd h / armature + kp h^2 / armature <= 2, got " + num(bound) +
-            "; raise the armature, lower the gains or the step, or use Integrator::Implicit");
-    }
     if (j.limits) {
       a.effort_limit_Nm = j.limits->effort;
       a.velocity_limit_radps = j.limits->velocity;
@@ -560,6 +496,9 @@ class RobotWriter {
         a.upper_rad = j.limits->upper;
       }
     }
+    for (const auto& [name, value] : desc_.half_sitting)
+      if (name == j.name) a.reference_rad = value;
+    if (a.position_limited) a.reference_rad = std::clamp(a.reference_rad, a.lower_rad, a.upper_rad);
     xml += ind + "<joint name=\"" + xmlEscape(j.name) + "\" type=\"" + type + "\" axis=\"" +
            vec3(axis.x(), axis.y(), axis.z()) + "\" armature=\"" + num(a.servo.armature_kgm2) +
            "\" damping=\"" + num(a.servo.damping_Nms_per_rad) + "\"";
@@ -587,13 +526,7 @@ class RobotWriter {
   std::array<int, 2> foot_geoms_{{0, 0}};
   int foot_boxes_ = 0;
   int limited_joints_ = 0;
-  struct MassTransfer {
-    double mass_kg = 0.0;
-    Eigen::Vector3d moment_kgm = Eigen::Vector3d::Zero();  ///< mass * COM in the link frame
-  };
-  std::map<std::string, MassTransfer> mass_transfer_;  ///< foot link -> pads' mass it gives up
   std::array<std::vector<SolePad>, 2> pads_;
-  double pad_radius_ = 0.0;
   int pad_count_ = 0;
 };
 
@@ -608,6 +541,72 @@ void validateOptions(const WorldOptions& o) {
     throw std::invalid_argument("world options: rigid_contact_timeconst_s must be > 0");
   if (o.solver_iterations < 1 || o.solver_iterations > 1000)
     throw std::invalid_argument("world options: solver_iterations must be in [1, 1000]");
+  if (!(o.solver_tolerance > 0.0 && o.solver_tolerance <= 1e-3))
+    throw std::invalid_argument("world options: solver_tolerance must be in (0, 1e-3], got " + num(o.solver_tolerance));
+}
+
+/// Semi-implicit Euler stability of the servos (Integrator::Euler), on the compiled model at
+/// the reference posture (half-sitting). MuJoCo's Euler step treats joint damping implicitly
+/// but actuator forces explicitly, so each servo's kp and kd are explicit. For
+/// m q'' = -kp q - kd q' stepped with step h, stability needs 2 b + a < 4 with b = kd h / m,
+/// a = kp h^2 / m; for the robot, 1/m generalises to the joint block of the free-floating
+/// robot's inverse mass matrix (the base free, no contact: contacts only add constraint), i.e.
+/// b and a become the largest eigenvalues of h Kd^1/2 M^-1 Kd^1/2 and h^2 Kp^1/2 M^-1 Kp^1/2.
+/// Required: 2 b + a <= kEulerServoLimit = 3, a quarter below the boundary. (HRP-4: 0.93 at
+/// 1 ms, 2.37 at 2.5 ms, the same within 1 % from straight legs to a deep squat; the spectral
+/// radius of the linearised step is then 0.94: docs/simulation.md.) A bound on the armature
+/// alone (m >= armature) ignores the links: 2.75 on the hips at 2.5 ms.
+void checkEulerStability(const WorldModel& world, const mjModel* model) {
+  if (world.options.integrator != Integrator::Euler || world.joints.empty()) return;
+  std::unique_ptr<mjData, void (*)(mjData*)> data(mj_makeData(model), mj_deleteData);
+  if (!data) throw std::runtime_error("world: mj_makeData failed");
+  mjData* d = data.get();
+  mju_copy(d->qpos, model->qpos0, model->nq);
+  const auto n = static_cast<Eigen::Index>(world.joints.size());
+  std::vector<int> dof(world.joints.size());
+  for (size_t a = 0; a < world.joints.size(); ++a) {
+    const int j = model->actuator_trnid[2 * a];
+    d->qpos[model->jnt_qposadr[j]] = world.joints[a].reference_rad;
+    dof[a] = model->jnt_dofadr[j];
+  }
+  mj_kinematics(model, d);
+  mj_comPos(model, d);
+  mj_crb(model, d);
+  mj_factorM(model, d);
+  Eigen::MatrixXd minv(n, n);
+  std::vector<mjtNum> unit(static_cast<size_t>(model->nv), 0.0), column(static_cast<size_t>(model->nv));
+  for (Eigen::Index c = 0; c < n; ++c) {
+    unit[static_cast<size_t>(dof[static_cast<size_t>(c)])] = 1.0;
+    mj_solveM(model, d, column.data(), unit.data(), 1);
+    unit[static_cast<size_t>(dof[static_cast<size_t>(c)])] = 0.0;
+    for (Eigen::Index r = 0; r < n; ++r) minv(r, c) = column[static_cast<size_t>(dof[static_cast<size_t>(r)])];
+  }
+  const double h = world.options.timestep_s;
+  Eigen::VectorXd sqrt_kd(n), sqrt_kp(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    sqrt_kd[i] = std::sqrt(std::max(0.0, world.joints[static_cast<size_t>(i)].servo.kd_Nms_per_rad));
+    sqrt_kp[i] = std::sqrt(std::max(0.0, world.joints[static_cast<size_t>(i)].servo.kp_Nm_per_rad));
+  }
+  const Eigen::MatrixXd sym = 0.5 * (minv + minv.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eb(h * sqrt_kd.asDiagonal() * sym * sqrt_kd.asDiagonal());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ea(h * h * sqrt_kp.asDiagonal() * sym * sqrt_kp.asDiagonal());
+  const double b = eb.eigenvalues().maxCoeff();
+  const double a = ea.eigenvalues().maxCoeff();
+  constexpr double kEulerServoLimit = 3.0;
+  if (2.0 * b + a <= kEulerServoLimit) return;
+  // Name the joint that dominates the critical mode.
+  Eigen::Index worst = 0;
+  if (2.0 * b >= a)
+    eb.eigenvectors().col(n - 1).cwiseAbs().maxCoeff(&worst);
+  else
+    ea.eigenvectors().col(n - 1).cwiseAbs().maxCoeff(&worst);
+  const ActuatedJoint& j = world.joints[static_cast<size_t>(worst)];
+  throw std::runtime_error(
+      "robot description: Euler unstable at a " + fmt(h) + " s step: 2 b + a = " + fmt(2.0 * b + a) +
+      " > " + fmt(kEulerServoLimit) + ", mostly joint \"" + j.name + "\" (kp " + fmt(j.servo.kp_Nm_per_rad) + ", kd " +
+      fmt(j.servo.kd_Nms_per_rad) + ", armature " + fmt(j.servo.armature_kgm2) +
+      "; b, a: largest eigenvalues of h Kd^1/2 M^-1 Kd^1/2 and h^2 Kp^1/2 M^-1 Kp^1/2 at half-sitting); "
+      "raise the armature, lower the gains or the step, or use Integrator::Implicit");
 }
 
 }  // namespace
@@ -640,7 +639,7 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
     for (Side s : kSides) {
       const auto k = static_cast<size_t>(index(s));
       out.sole_pads[k] = writer.pads(s);
-      out.sole_model[k] = computeSoleModel(desc.sole, options.soft_sole, out.sole_pads[k], options.timestep_s);
+      out.sole_model[k] = computeSoleModel(desc.sole, options.soft_sole, out.sole_pads[k]);
       out.sole_thickness_m[k] = options.soft_sole.thickness_m;
     }
   if (hasGravel(options.terrain)) {
@@ -660,9 +659,8 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
   const int foot_spheres = writer.footGeomCount() - writer.footBoxCount();
   out.nconmax = std::max(16, writer.footBoxCount() * terrain.max_contacts_per_box +
                                  foot_spheres * terrain.max_contacts_per_sphere);
-  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit (servo
-  // joints and pad travel stops); margin.
-  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + writer.padCount() + 32;
+  // Elliptic cone, condim 3: 3 rows per contact; one row per active joint limit; margin.
+  out.njmax = 3 * out.nconmax + writer.limitedJointCount() + 32;
 
   std::ostringstream x;
   x << "<mujoco model=\"" << xmlEscape(desc.name.empty() ? "robot" : desc.name) << "\">\n"
@@ -671,10 +669,11 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
     << "  <option timestep=\"" << num(options.timestep_s) << "\" gravity=\"0 0 "
     << num(-options.gravity_mps2)
     << "\" integrator=\""
-    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"auto\" "
-       "iterations=\""
-    << options.solver_iterations << "\" tolerance=\"1e-10\"/>\n"
-    << "  <size njmax=\"" << out.njmax << "\" nconmax=\"" << out.nconmax << "\"/>\n"
+    << (options.integrator == Integrator::Euler ? "Euler" : "implicit") << "\" solver=\"Newton\" cone=\"elliptic\" jacobian=\"sparse\" iterations=\""
+    << options.solver_iterations << "\" tolerance=\"" << num(options.solver_tolerance) << "\"/>\n"
+    << "  <size njmax=\"" << out.njmax << "\" nconmax=\"" << out.nconmax << "\""
+    << (options.sole == SoleKind::SoftPads ? " nuser_geom=\"" + std::to_string(kPadUserFields) + "\"" : "")
+    << "/>\n"
     << "  <visual><global offwidth=\"1280\" offheight=\"720\"/></visual>\n"
     << "  <default><geom contype=\"0\" conaffinity=\"0\"/></default>\n"
     << "  <asset>\n"
@@ -724,11 +723,26 @@ void finishLoadedModel(const WorldModel& world, mjModel* model) {
   }
   if (mj_name2id(model, mjOBJ_GEOM, kGroundGeomName) < 0)
     throw std::runtime_error("world: loaded model has no ground geom");
+  checkEulerStability(world, model);
+  // Soft-sole pads: the contact parameters that make each pad's contact its spring and
+  // damper need MuJoCo's inverse weight of the pad's body, known only once compiled (the
+  // terrain is static: its bodies' inverse weight is zero).
   for (Side s : kSides)
-    for (const SolePad& p : world.sole_pads[static_cast<size_t>(index(s))])
-      if (mj_name2id(model, mjOBJ_JOINT, p.joint.c_str()) < 0 ||
-          mj_name2id(model, mjOBJ_GEOM, p.geom.c_str()) < 0)
-        throw std::runtime_error("world: loaded model lacks soft-sole pad \"" + p.joint + "\"");
+    for (const SolePad& p : world.sole_pads[static_cast<size_t>(index(s))]) {
+      const int g = mj_name2id(model, mjOBJ_GEOM, p.geom.c_str());
+      if (g < 0) throw std::runtime_error("world: loaded model lacks soft-sole pad \"" + p.geom + "\"");
+      const double inverse_weight = model->body_invweight0[2 * model->geom_bodyid[g]];
+      const PadContactParameters c = padContactParameters(p.stiffness_N_per_m, p.damping_Ns_per_m,
+                                                          world.options.soft_sole.contact_impedance,
+                                                          inverse_weight);
+      model->geom_solref[mjNREF * g] = c.solref[0];
+      model->geom_solref[mjNREF * g + 1] = c.solref[1];
+      if (model->geom_solimp[mjNIMP * g] != c.impedance || model->geom_solimp[mjNIMP * g + 1] != c.impedance ||
+          model->geom_priority[g] <= 0)
+        throw std::runtime_error("world: soft-sole pad \"" + p.geom + "\" has not the impedance or "
+                                 "priority the world wrote");
+    }
+  if (world.options.sole == SoleKind::SoftPads) installSoftPadFriction();
   if (hasGravel(world.options.terrain)) {
     installSphereHfieldCollision();
     // MuJoCo 2.2 reads no elevations from XML: fill the height field here, normalised to

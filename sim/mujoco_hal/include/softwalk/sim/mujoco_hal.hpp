@@ -109,6 +109,23 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
   int warningCount() const { return messages_.warning_count; }
   const char* lastWarning() const { return messages_.last_warning.data(); }
 
+  /// What the physics did over the write() calls since configure(): per physics step (and
+  /// per sensor pass, the forward pass that ends each write()), the contacts, constraint
+  /// rows and constraint solver iterations, and the wall time spent stepping.
+  struct PhysicsStats {
+    int64_t steps = 0;            ///< physics steps
+    int64_t forward_passes = 0;   ///< sensor passes (one per write())
+    int64_t contacts_sum = 0;     ///< over the steps
+    int contacts_max = 0;
+    int64_t rows_sum = 0;         ///< constraint rows (nefc), over the steps
+    int rows_max = 0;
+    int64_t sliding_sum = 0;      ///< contacts sliding (on the friction cone), over the steps
+    int64_t iterations_sum = 0;   ///< solver iterations, over steps and sensor passes
+    int iterations_max = 0;
+    double wall_s = 0.0;          ///< wall time inside write()'s stepping and sensor passes
+  };
+  const PhysicsStats& physicsStats() const { return stats_; }
+
   /// Where the process-wide MuJoCo message handlers deliver messages during a HAL call.
   struct MessageSink {
     int warning_count = 0;
@@ -165,6 +182,7 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
   int64_t physics_steps_ = 0;
   int substeps_ = 0;
   bool failed_ = false;
+  PhysicsStats stats_;
 
   std::vector<Servo> servos_;
   std::vector<int> controlled_actuator_;  ///< controller joint index -> actuator index
@@ -181,7 +199,8 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
   std::array<int, 2> sole_site_{{-1, -1}};
   std::vector<int> geom_side_;  ///< per geom: Side index of the foot it belongs to, or -1
   std::vector<char> geom_is_pad_;  ///< per geom: a soft-sole pad
-  std::array<std::vector<int>, 2> pad_qpos_adr_;  ///< per Side index
+  std::array<std::vector<int>, 2> pad_geoms_;  ///< per Side index: the soft sole's pad geoms
+  mutable std::vector<double> pad_compression_;  ///< per geom, groundTruth()'s scratch [m]
 
   /// Seeded Gaussian noise (SplitMix64 + Box-Muller: the same numbers on every platform).
   class NoiseSource {

@@ -66,7 +66,8 @@ class Backend {
 
   /// The simulated robot's truth; nullptr on a robot.
   virtual const hal::GroundTruthSource* groundTruth() const { return nullptr; }
-  /// The world the run happened in, into the summary (terrain, soles, the soles' stiffness).
+  /// The world the run happened in, into the summary (terrain, soles, the soles' stiffness,
+  /// what the simulated physics cost).
   virtual void summarizeWorld(JsonSummary& /*summary*/) const {}
   /// The backend's own counters into the summary (CAN buses and joints, LCM host and bridge).
   virtual void summarize(JsonSummary& /*summary*/) const {}

@@ -66,39 +66,58 @@ enum class SoleKind {
   /// constraint solver (solref below), i.e. a flat rigid sole.
   RigidFootBox,
   /// A compliant layer of thickness SoftSoleOptions::thickness_m under the sole frame: a
-  /// grid of pads, each a small body on a slide joint along the sole normal with a spring
-  /// and a damper (a Winkler foundation calibrated from E, the thickness and the sole
-  /// rectangle) and its own collision sphere. The sole frame stays where the URDF puts it
-  /// (the rigid foot's bottom face); the unloaded contact surface is thickness_m below it.
+  /// set of pads, each a collision sphere fixed to the sole whose contact with the ground is
+  /// a calibrated linear spring and damper along the contact normal (a Winkler foundation
+  /// calibrated from E, the thickness and the sole rectangle; no extra DOF). The sole frame
+  /// stays where the URDF puts it (the rigid foot's bottom face); the unloaded contact
+  /// surface is thickness_m below it.
   SoftPads,
 };
 const char* toString(SoleKind kind);
 
+/// Where the pads of a soft sole sit and what share of the sole each carries.
+enum class PadLayout {
+  /// pads_x * pads_y equal cells tiling the rectangle, one pad at each cell centre carrying
+  /// its cell: the roll and pitch stiffness are (1 - 1/n^2) of the elastic block's.
+  Cells,
+  /// pads_x * pads_y nodes of a regular grid that includes the sole's edges and corners,
+  /// weighted by the composite Simpson rule along each axis (odd counts only): vertical,
+  /// roll and pitch stiffness equal the elastic block's exactly, and the CoP can reach the
+  /// sole's edges.
+  Nodes,
+};
+const char* toString(PadLayout layout);
+
 /// The soft sole (SoleKind::SoftPads). Defaults: the paper's foam (VI: E = 0.32 MPa,
-/// nu = 0.31) in a 30 mm layer, 8 x 5 pads over RobotDescription::sole's rectangle.
+/// nu = 0.31) in a 30 mm layer, 3 x 3 Simpson-weighted pads over RobotDescription::sole's
+/// rectangle (docs/simulation.md).
 struct SoftSoleOptions {
   double young_modulus_Pa = 0.32e6;
   double poisson_ratio = 0.31;
   double thickness_m = 0.03;  ///< unloaded thickness h [m]
-  int pads_x = 8;             ///< pads along the sole's x (length)
-  int pads_y = 5;             ///< pads along the sole's y (width)
-  /// Radius of each pad's collision sphere [m]; <= 0: 0.4 x the smaller pad pitch.
-  double pad_radius_m = 0.0;
+  PadLayout layout = PadLayout::Nodes;
+  int pads_x = 3;  ///< pads along the sole's x (length)
+  int pads_y = 3;  ///< pads along the sole's y (width)
+  /// Radius of each pad's collision sphere [m]: the scale at which a pad sees the terrain
+  /// (a pad rests on stone tops, it does not reach into gaps narrower than itself).
+  double pad_radius_m = 0.01;
   /// Kelvin-Voigt loss model: each pad's damper is c = retardation_time_s * k_pad, i.e. a
   /// loss factor eta = omega * retardation_time_s at angular frequency omega.
   double retardation_time_s = 0.01;
-  /// Mass of all the pads of one sole [kg], taken out of the foot link's mass.
-  double pads_mass_kg = 0.1;
-  /// Each pad's slide-joint armature [kg]: inertia of the pad mode that does not weigh.
-  /// < 0 (default): chosen so that sqrt(k_pad / (m_pad + armature)) * timestep = pad_omega_dt.
-  double pad_armature_kg = -1.0;
-  double pad_omega_dt = 0.25;      ///< target of the automatic armature [-]
-  double max_pad_omega_dt = 0.5;   ///< buildWorld() rejects pads stepped coarser than this [-]
-  /// Pad-ground contact: MuJoCo's constraint impedance (solimp dmin = dmax) and time constant
-  /// (<= 0: two physics steps, MuJoCo's minimum). Both make the contact much stiffer than a
-  /// pad so that the sole's compliance is the calibrated spring (docs/simulation.md).
-  double contact_impedance = 0.99;
-  double contact_timeconst_s = 0.0;
+  /// MuJoCo constraint impedance d of the pad contacts (solimp d0 = dwidth). Moving, the
+  /// solver adds an inertia-like term to the calibrated spring-damper whose relative size
+  /// grows with d (about 35 d on the sole rig, 14 d for a HRP-4 foot, its pads together);
+  /// 1e-4, MuJoCo's smallest, makes the contact the spring-damper itself within 1 %.
+  double contact_impedance = 1e-4;
+  /// The pads' friction (installSoftPadFriction(), sim/world/soft_sole.cpp): regularised
+  /// Coulomb friction. A pad sticks with a tangential force of up to friction * its normal
+  /// force; below that it creeps at (tangential force / (friction * normal force)) times this
+  /// speed [m/s] (the stiction speed; a whole sole carrying 5 % of its load sideways creeps
+  /// at 1/14 of it). MuJoCo 2.2 would give the friction rows the foam's softness instead.
+  double friction_stiction_speed_mps = 5e-4;
+  /// Time constant of the friction rows' velocity servo [s] (<= 0: two physics steps, MuJoCo's
+  /// minimum for a stable reference acceleration).
+  double friction_timeconst_s = 0.0;
 };
 
 /// MuJoCo integrator (see sim/world/world.cpp for the trade-off).
@@ -127,6 +146,8 @@ struct WorldOptions {
   double rigid_contact_timeconst_s = 0.005;
   /// Constraint solver iterations per step (Newton converges in a few; this bounds it).
   int solver_iterations = 50;
+  /// Newton's convergence tolerance (MuJoCo's relative cost improvement / gradient).
+  double solver_tolerance = 1e-10;
 };
 
 /// Optional sensor imperfections of the simulated robot, all off (zero) by default. White

@@ -14,8 +14,8 @@
 //     RobotDescription::imu_frame, the robot's COM position/velocity (sensor names below);
 //   - the terrain (TerrainKind: floor plane, board, gravel height field), and contacts
 //     between the terrain and the feet only;
-//   - with SoleKind::SoftPads, under each sole frame a grid of compliant pads (bodies
-//     `<sole>_pad<i>` on slide joints of the same name, sphere geoms of the same name) that
+//   - with SoleKind::SoftPads, on each sole frame's body a set of compliant pads (sphere
+//     geoms `<sole>_pad<i>` whose contacts are calibrated springs and dampers, no DOFs) that
 //     are the foot's only contact geoms (docs/simulation.md).
 //
 // Extension points (what changes when a terrain or a sole model is added; the HAL does
@@ -29,7 +29,7 @@
 //   - SoleKind + its options: a sole model replaces the foot's collision geoms by its own
 //     bodies/geoms inside the subtree of the F/T sensor body (so the F/T sensor still sees
 //     the whole sole load and the HAL's per-foot contact sum still finds them), and takes
-//     their mass out of the foot link so the robot's mass is kept.
+//     their mass (if they have any) out of the foot link so the robot's mass is kept.
 #pragma once
 
 #include "softwalk/robot_description.hpp"
@@ -48,7 +48,7 @@ namespace softwalk::sim {
 
 /// What the simulated sole really is, computed from the pad layout (or the analytic block
 /// for comparison). Moments and rotations about the sole frame's axes through the pads'
-/// centroid (the sole frame origin for a centred grid). All zero for a rigid sole.
+/// stiffness centroid (the sole frame origin for a centred layout). All zero for a rigid sole.
 struct SoleModel {
   double vertical_N_per_m = 0.0;  ///< sum of the pad springs
   double roll_Nm_per_rad = 0.0;   ///< about the sole x axis: sum k_i y_i^2
@@ -57,39 +57,44 @@ struct SoleModel {
   double analytic_vertical_N_per_m = 0.0;
   double analytic_roll_Nm_per_rad = 0.0;
   double analytic_pitch_Nm_per_rad = 0.0;
-  double analytic_shear_N_per_m = 0.0;  ///< not modelled: pads are rigid in shear
+  double analytic_shear_N_per_m = 0.0;  ///< not modelled: pads have no shear spring
   double thickness_m = 0.0;             ///< unloaded contact surface below the sole frame [m]
   int num_pads = 0;
   double pad_stiffness_N_per_m = 0.0;  ///< largest pad spring
   double pad_damping_Ns_per_m = 0.0;   ///< of that pad
-  double pad_mass_kg = 0.0;
-  double pad_armature_kg = 0.0;
-  double pad_natural_frequency_Hz = 0.0;  ///< sqrt(k / (m + armature)) / 2 pi, stiffest pad
-  double pad_omega_dt = 0.0;              ///< sqrt(k / (m + armature)) * timestep
-  double pad_damping_ratio = 0.0;         ///< c / (2 sqrt(k (m + armature)))
 };
 
 /// One pad of a soft sole, in its sole frame.
 struct SolePad {
   double x_m = 0.0;  ///< pad centre in the sole frame [m]
   double y_m = 0.0;
-  double area_m2 = 0.0;  ///< tributary area [m^2]
-  double stiffness_N_per_m = 0.0;
-  double damping_Ns_per_m = 0.0;
-  std::string body;   ///< MuJoCo names (set by buildWorld)
-  std::string joint;  ///< slide joint along the sole normal: q > 0 is compression [m]
-  std::string geom;
+  double area_m2 = 0.0;  ///< share of the sole area it carries [m^2]
+  double stiffness_N_per_m = 0.0;  ///< E area / h
+  double damping_Ns_per_m = 0.0;   ///< retardation_time_s * stiffness
+  std::string geom;  ///< MuJoCo geom name (set by buildWorld): a sphere fixed to the sole
 };
 
-/// The pad grid of one sole: pads_x * pads_y equal cells over the rectangle, one pad at
-/// each cell centre carrying its cell (tributary area A_i, spring E A_i / h, damper
-/// retardation_time_s E A_i / h). Throws std::invalid_argument on bad options.
+/// The pads of one sole (SoftSoleOptions::layout over RobotDescription::sole's rectangle):
+/// positions, the share of the sole each carries (area A_i), spring E A_i / h, damper
+/// retardation_time_s E A_i / h. Throws std::invalid_argument on bad options.
 std::vector<SolePad> layoutSolePads(const SoleGeometry& sole, const SoftSoleOptions& options);
 
-/// The stiffness of a pad layout (vertical, roll, pitch about the pads' centroid) beside the
-/// continuum block's, and the pad mode at the given physics step.
+/// The stiffness of a pad layout (vertical, roll, pitch about the pads' stiffness centroid)
+/// beside the continuum block's.
 SoleModel computeSoleModel(const SoleGeometry& sole, const SoftSoleOptions& options,
-                           const std::vector<SolePad>& pads, double timestep_s);
+                           const std::vector<SolePad>& pads);
+
+/// MuJoCo contact parameters that make a pad's contact the spring k and damper c (force per
+/// penetration and per penetration rate along the contact normal, in static equilibrium
+/// exactly): direct-mode solref (-k (1 - d) A, -c (1 - d) A) with the constant impedance d
+/// and A = the contact's diagonal inverse-inertia approximation (body_invweight0 of the pad's
+/// body, the ground's being zero). See docs/simulation.md for the derivation.
+struct PadContactParameters {
+  double solref[2] = {0.0, 0.0};
+  double impedance = 0.0;  ///< solimp d0 = dwidth
+};
+PadContactParameters padContactParameters(double stiffness_N_per_m, double damping_Ns_per_m,
+                                          double impedance, double inverse_weight);
 
 /// A generated gravel bed: heights on a regular grid, row-major, row = y, column = x.
 struct GravelField {
@@ -119,6 +124,7 @@ struct ActuatedJoint {
   double upper_rad = 0.0;
   double effort_limit_Nm = 0.0;        ///< <= 0: unlimited (URDF gave none)
   double velocity_limit_radps = 0.0;   ///< <= 0: unlimited (URDF gave none)
+  double reference_rad = 0.0;          ///< half-sitting (within the limits): the posture of checks
   ServoModel servo;
 };
 
@@ -178,12 +184,17 @@ inline constexpr const char* kGravelHfieldName = "gravel_hfield";
 /// Parses desc.urdf_path and writes the MJCF. Throws std::invalid_argument /
 /// std::runtime_error with one line naming the file and what is wrong (unreadable URDF,
 /// missing frame, an F/T frame that does not cut the leg above its sole, a foot with no
-/// collision geometry, a servo Euler cannot step stably, bad options).
+/// collision geometry, bad options). Whether Euler can step the servos needs the compiled
+/// model: finishLoadedModel() checks it.
 WorldModel buildWorld(const RobotDescription& desc, const WorldOptions& options);
 
 /// To be called once on the model MuJoCo loaded from world.mjcf: checks that it is the
 /// model the world describes (actuators, sensors, ground) and fills what MuJoCo 2.2 cannot
-/// read from XML. Throws std::runtime_error naming what does not match.
+/// read from XML or what needs the compiled model: the gravel's elevations, and the soft
+/// sole pads' contact parameters (padContactParameters() with the compiled
+/// body_invweight0). With Integrator::Euler it checks that the step can hold the servos
+/// (on the robot's inverse mass matrix at half-sitting, see sim/world/world.cpp). Throws
+/// std::runtime_error naming what does not match or what is unstable.
 void finishLoadedModel(const WorldModel& world, mjModel* model);
 
 /// Height of the ground surface below (x, y) in world [m]: the highest of the floor, the
@@ -191,10 +202,19 @@ void finishLoadedModel(const WorldModel& world, mjModel* model);
 double groundHeightAt(const WorldModel& world, double x_world, double y_world);
 
 /// Replaces MuJoCo's sphere-vs-height-field collision (mjCOLLISIONFUNC, public in MuJoCo
-/// 2.2's mujoco.h) by an exact closest-point one that makes one or two contacts per sphere
-/// instead of one per triangle prism (see sim/world/terrain.cpp). Process-wide; called by
+/// 2.2's mujoco.h) by an exact closest-point one that makes one contact per sphere instead
+/// of one per triangle prism (see sim/world/terrain.cpp). Process-wide; called by
 /// finishLoadedModel() for worlds with a gravel bed. Idempotent.
 void installSphereHfieldCollision();
+
+/// Geom user data of a soft-sole pad: (1, friction impedance, friction time constant [s]).
+inline constexpr int kPadUserFields = 4;
+
+/// Makes the friction rows of every pad contact (a geom whose user data starts with 1, see
+/// kPadUserFields) a standard rigid contact's instead of the foam's: installs mjcb_passive
+/// (process-wide, see sim/world/soft_sole.cpp for why). Called by finishLoadedModel() for
+/// worlds with soft soles. Idempotent; throws std::runtime_error if mjcb_passive is taken.
+void installSoftPadFriction();
 
 /// Same, from URDF text already in memory (urdf_name is used in messages only).
 WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,
