@@ -24,6 +24,8 @@ printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {control_period: 0.005}\n' "$
 printf 'name: t\nrobot: %s\nduration_s: long\n' "$robot" > "$tmp/type.yaml"
 printf 'name: t\nrobot: %s\nduration_s: 1e9\n' "$robot" > "$tmp/range.yaml"
 printf 'name: t\nrobot: [%s\n' "$robot" > "$tmp/malformed.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  pads_x: 4\n' "$robot" > "$tmp/pads.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {physics_step_s: 0.005}\nsoles: {kind: soft}\n' "$robot" > "$tmp/step.yaml"
 
 expect 0 "Usage|--scenario" -- --help
 expect 2 "unrecognized|The following argument" -- --no-such-flag
@@ -33,6 +35,8 @@ expect 2 "$tmp/malformed.yaml:[0-9]+: malformed YAML" -- --scenario "$tmp/malfor
 expect 2 "$tmp/unknown.yaml:4: timing.control_period: unknown key" -- --scenario "$tmp/unknown.yaml"
 expect 2 "duration_s: expected a number in \[0, 3600\], got \"long\"" -- --scenario "$tmp/type.yaml"
 expect 2 "duration_s: expected a number in \[0, 3600\], got \"1e9\"" -- --scenario "$tmp/range.yaml"
+expect 2 "$tmp/pads.yaml:[0-9]+: soles.pads_x: expected an odd count" -- --scenario "$tmp/pads.yaml"
+expect 2 "Euler unstable at a 0.005 s step" -- --scenario "$tmp/step.yaml"
 
 # Nothing was written by a rejected run.
 [[ -e MUJOCO_LOG.TXT ]] && { echo "FAIL: MUJOCO_LOG.TXT written"; failures=$((failures + 1)); }

@@ -338,10 +338,14 @@ TEST(SoftSole, EachPadContactIsItsSpringAndDamper) {
   for (int a = 0; a < 3; ++a) rig.d->qvel[a] = v_world[a];
   for (int a = 3; a < 6; ++a) rig.d->qvel[a] = 0.0;
   mj_forward(rig.m, rig.d);
+  double worst = 0.0;
   for (size_t i = 0; i < rig.world.sole_pads[0].size(); ++i) {
     const SolePad& p = rig.world.sole_pads[0][i];
-    EXPECT_NEAR(rig.padNormalForce(p) - at_rest[i], p.damping_Ns_per_m * v, 0.01 * p.damping_Ns_per_m * v) << p.geom;
+    const double df = rig.padNormalForce(p) - at_rest[i];
+    EXPECT_NEAR(df, p.damping_Ns_per_m * v, 0.01 * p.damping_Ns_per_m * v) << p.geom;
+    worst = std::max(worst, std::abs(df / (p.damping_Ns_per_m * v) - 1.0));
   }
+  std::printf("[ PADS     ] force per penetration rate = c_i within %.2f %%\n", 100.0 * worst);
 }
 
 TEST(SoftSole, FrictionSticksBelowTheConeAndSlidesBeyond) {
@@ -377,8 +381,10 @@ TEST(SoftSole, VerticalCompressionIsLoadOverStiffness) {
   const double h = sm.thickness_m;
   for (double load : {150.0, 400.0}) {
     rig.load(Eigen::Vector3d(0, 0, -load), Eigen::Vector3d::Zero());
-    const double sink = h - rig.solePosition().z();  // includes MuJoCo's contact penetration
+    const double sink = h - rig.solePosition().z();  // the pads' penetration is the foam's compression
     EXPECT_NEAR(sink, load / sm.vertical_N_per_m, 0.02 * load / sm.vertical_N_per_m) << load << " N";
+    std::printf("[ SOLE     ] %.0f N: sinks %.4f mm, load / k_z = %.4f mm (k_z measured %.0f N/m)\n", load,
+                1e3 * sink, 1e3 * load / sm.vertical_N_per_m, load / sink);
     EXPECT_LT(rig.rollPitch().norm(), 1e-4);
   }
 }

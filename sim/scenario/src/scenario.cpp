@@ -42,6 +42,8 @@ class WorldKeys final : public ScenarioExtension {
       if (pads_y > 40) soles.fail("pads_y", "a count in [2, 40] with layout: cells", std::to_string(pads_y));
     }
     const double pad_radius = soles.getDouble("pad_radius_m", defaults.pad_radius_m, 0.001, 0.1);
+    const double stiction_speed =
+        soles.getDouble("friction_stiction_speed_mps", defaults.friction_stiction_speed_mps, 1e-6, 0.1);
     if (m.kind != softwalk::SoleKind::Soft) return;
     if (pad_radius > m.thickness_m)
       soles.fail("pad_radius_m", "a radius no larger than thickness_m", std::to_string(pad_radius));
@@ -54,6 +56,7 @@ class WorldKeys final : public ScenarioExtension {
     o.pads_x = pads_x;
     o.pads_y = pads_y;
     o.pad_radius_m = pad_radius;
+    o.friction_stiction_speed_mps = stiction_speed;
   }
 
   void readTopLevel(config::YamlReader& root, const Scenario& so_far) override {
