@@ -10,7 +10,8 @@ robot: ../robots/hrp4/robot.yaml
 duration_s: 26.0
 timing:
   control_period_s: 0.005
-  physics_step_s: 0.0025   # Euler holds HRP-4's servos up to 2.5 ms (docs/simulation.md)
+  physics_step_s: 0.005    # one physics step per tick: the servos' kd as joint damping,
+  servo_damping: joint     # implicit in the Euler step (docs/simulation.md, "Stepping")
 terrain:
   kind: flat
 soles:

@@ -233,7 +233,8 @@ TEST(MujocoHal, StandingHrp4) {
 TEST(MujocoHal, EulerStepLimitOnHrp4) {
   // The Euler check runs on the compiled robot (its mass matrix at half-sitting): HRP-4's
   // servos pass at 1 ms and 2.5 ms (2 b + a = 0.93, 2.37 <= 3) and stand still at 2.5 ms on
-  // soft soles; at 5 ms the hips' kd is explicit beyond the bound and configure() says so.
+  // soft soles; at 5 ms the hips' kd is explicit beyond the bound and configure() says so,
+  // unless kd is joint damping (ServoDamping::Joint).
   const std::string yaml = std::string(SOFTWALK_CONFIG_DIR) + "/robots/hrp4/robot.yaml";
   ASSERT_TRUE(std::filesystem::exists(yaml)) << yaml << " must be in the tree";
   const RobotDescription d = loadRobotDescription(yaml);
@@ -257,6 +258,15 @@ TEST(MujocoHal, EulerStepLimitOnHrp4) {
   EXPECT_EQ(coarse.configure(), HalStatus::Error);
   EXPECT_NE(std::string(coarse.lastError()).find("Euler"), std::string::npos) << coarse.lastError();
   EXPECT_NE(std::string(coarse.lastError()).find("HIP"), std::string::npos) << coarse.lastError();
+  // With kd as joint damping (implicit) only kp is explicit: 5 ms passes, and stands.
+  w.servo_damping = sim::ServoDamping::Joint;
+  StandingRobot joint(d, joints, w);
+  ASSERT_NO_FATAL_FAILURE(joint.start());
+  ASSERT_NO_FATAL_FAILURE(joint.run(600));
+  joint.hal.groundTruth(t);
+  EXPECT_LT(t.com_vel_world.norm(), 0.01);
+  EXPECT_NEAR(t.contact_force_world[0].z() + t.contact_force_world[1].z(),
+              joint.hal.model()->body_subtreemass[1] * kG, 0.01 * joint.hal.model()->body_subtreemass[1] * kG);
 }
 
 TEST(MujocoHal, RaisedGroundIsWhereTheRobotIsPlaced) {
@@ -320,10 +330,10 @@ TEST(MujocoHal, DeterministicBitForBit) {
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
 }
 
-TEST(MujocoHal, AppliedCommandRespectsLimits) {
+void appliedCommandRespectsLimits(const sim::WorldOptions& w) {
   const RobotDescription d = sim::test_robot::description();
   const auto joints = controllerJointOrder(d);
-  StandingRobot r(d, joints);
+  StandingRobot r(d, joints, w);
   ASSERT_NO_FATAL_FAILURE(r.start());
   const auto at = [&](const std::string& name) {
     return static_cast<Eigen::Index>(std::find(joints.begin(), joints.end(), name) - joints.begin());
@@ -351,10 +361,20 @@ TEST(MujocoHal, AppliedCommandRespectsLimits) {
   EXPECT_EQ(r.hal.write(bad, r.applied), HalStatus::Error);
 }
 
-TEST(MujocoHal, ServoModes) {
+TEST(MujocoHal, AppliedCommandRespectsLimits) { appliedCommandRespectsLimits(sim::WorldOptions{}); }
+
+// The servos' kd as joint damping (implicit in the Euler step): the same limits, the servo
+// torque (actuator less kd qd) still bounded by the effort as a whole.
+TEST(MujocoHal, AppliedCommandRespectsLimitsWithJointDamping) {
+  sim::WorldOptions w;
+  w.servo_damping = sim::ServoDamping::Joint;
+  appliedCommandRespectsLimits(w);
+}
+
+void servoModes(const sim::WorldOptions& w) {
   const RobotDescription d = sim::test_robot::description();
   const auto joints = controllerJointOrder(d);
-  StandingRobot r(d, joints);
+  StandingRobot r(d, joints, w);
   ASSERT_NO_FATAL_FAILURE(r.start());
   ASSERT_NO_FATAL_FAILURE(r.run(20));
   // Zero-torque damping: the servo torque is -kd * qd on every joint.
@@ -385,6 +405,14 @@ TEST(MujocoHal, ServoModes) {
   ASSERT_EQ(r.hal.write(r.desired, r.applied), HalStatus::Ok);
   EXPECT_LT((r.applied.position - q_now).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_EQ(r.applied.mode, ServoMode::DampedHold);
+}
+
+TEST(MujocoHal, ServoModes) { servoModes(sim::WorldOptions{}); }
+
+TEST(MujocoHal, ServoModesWithJointDamping) {
+  sim::WorldOptions w;
+  w.servo_damping = sim::ServoDamping::Joint;
+  servoModes(w);
 }
 
 TEST(MujocoHal, CommandsOnlyASubsetOfJoints) {

@@ -253,6 +253,7 @@ HalStatus MujocoHal::configure() {
     s.dof_adr = model_->jnt_dofadr[jid];
     s.kp = j.servo.kp_Nm_per_rad;
     s.kd = j.servo.kd_Nms_per_rad;
+    s.damping = j.servo.damping_Nms_per_rad;
     s.limited = j.position_limited;
     s.lower = j.lower_rad;
     s.upper = j.upper_rad;
@@ -419,6 +420,26 @@ HalStatus MujocoHal::setInitialStateOnGround(const Eigen::Isometry3d& base_pose_
   return setInitialState(shifted, q);
 }
 
+void MujocoHal::updateServoForceRanges() {
+  if (options_.world.servo_damping != sim::ServoDamping::Joint) return;
+  // The servo's torque is the actuator's minus kd qd (joint damping): the effort bounds it as
+  // a whole when the actuator's range moves with kd qd (qd now, held over the substeps).
+  for (size_t a = 0; a < servos_.size(); ++a) {
+    const Servo& s = servos_[a];
+    if (!(s.effort > 0.0)) continue;
+    const double shift = s.kd_now * data_->qvel[s.dof_adr];
+    model_->actuator_forcerange[2 * a] = -s.effort + shift;
+    model_->actuator_forcerange[2 * a + 1] = s.effort + shift;
+  }
+}
+
+double MujocoHal::servoTorque(size_t a) const {
+  const Servo& s = servos_[a];
+  const double actuator = data_->actuator_force[a];
+  if (options_.world.servo_damping != sim::ServoDamping::Joint) return actuator;
+  return actuator - s.kd_now * data_->qvel[s.dof_adr];
+}
+
 void MujocoHal::setServoGains(ServoMode mode) {
   for (size_t a = 0; a < servos_.size(); ++a) setServoGain(a, mode);
 }
@@ -433,11 +454,15 @@ void MujocoHal::setServoGain(size_t a, ServoMode mode) {
     case ServoMode::ZeroTorqueDamping: kd = s.kd; break;
     case ServoMode::Off: break;
   }
-  // tau = gain * ctrl + bias0 + bias1 * q + bias2 * qd (MuJoCo fixed gain, affine bias).
+  // tau = gain * ctrl + bias0 + bias1 * q + bias2 * qd (MuJoCo fixed gain, affine bias), or
+  // with ServoDamping::Joint the kd part as joint damping (implicit in the Euler step).
+  const bool joint_damping = options_.world.servo_damping == sim::ServoDamping::Joint;
   model_->actuator_gainprm[a * mjNGAIN] = kp;
   model_->actuator_biasprm[a * mjNBIAS + 0] = 0.0;
   model_->actuator_biasprm[a * mjNBIAS + 1] = -kp;
-  model_->actuator_biasprm[a * mjNBIAS + 2] = -kd;
+  model_->actuator_biasprm[a * mjNBIAS + 2] = joint_damping ? 0.0 : -kd;
+  if (joint_damping) model_->dof_damping[s.dof_adr] = s.damping + kd;
+  s.kd_now = kd;
   s.mode = mode;
 }
 
@@ -483,7 +508,7 @@ HalStatus MujocoHal::read(RobotState& state) {
         data_->qpos[servos_[a].qpos_adr] + noise_.gaussian(options_.noise.joint_position_std_rad);
     state.joint_velocity[i] =
         data_->qvel[servos_[a].dof_adr] + noise_.gaussian(options_.noise.joint_velocity_std_radps);
-    state.joint_torque[i] = data_->actuator_force[a];
+    state.joint_torque[i] = servoTorque(a);
     state.joint_stamp_ns[i] = now;
     state.joint_valid[i] = true;
     state.joint_status[static_cast<size_t>(i)] = JointStatus::Ok;
@@ -608,6 +633,8 @@ HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* jo
   applied.mode = desired.mode;
   applied.stamp_ns = clock_.nowNs();
 
+  updateServoForceRanges();
+
   SinkScope scope(messages_);
   const auto wall_start = std::chrono::steady_clock::now();
   // Sensors are read only after the final forward pass: the substeps skip them.
@@ -643,6 +670,7 @@ HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* jo
     // physics step stale; one more forward pass makes them match the state read() reports.
     // (The next write() reuses its position and velocity stages.)
     model_->opt.disableflags = disable_flags;
+    updateServoForceRanges();
     mj_forward(model_, data_);
     ++stats_.forward_passes;
     stats_.iterations_sum += data_->solver_iter;

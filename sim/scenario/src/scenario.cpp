@@ -14,6 +14,9 @@ class WorldKeys final : public ScenarioExtension {
 
   void readTiming(config::YamlReader& timing, const Scenario& so_far) override {
     s_.world.timestep_s = timing.getDouble("physics_step_s", 0.001, 1e-5, 0.01);
+    s_.world.servo_damping =
+        timing.getChoice("servo_damping", {"actuator", "joint"}, "actuator") == "joint" ? ServoDamping::Joint
+                                                                                        : ServoDamping::Actuator;
     const double control = so_far.timing.control_period_s;
     const double ratio = control / s_.world.timestep_s;
     if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {

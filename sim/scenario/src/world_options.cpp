@@ -28,6 +28,14 @@ const char* toString(SoleKind kind) {
   return "unknown";
 }
 
+const char* toString(ServoDamping damping) {
+  switch (damping) {
+    case ServoDamping::Actuator: return "actuator";
+    case ServoDamping::Joint: return "joint";
+  }
+  return "unknown";
+}
+
 const char* toString(PadLayout layout) {
   switch (layout) {
     case PadLayout::Cells: return "cells";

@@ -279,7 +279,8 @@ class RobotWriter {
     std::string xml;
     for (const auto& j : out.joints) {
       const double kp = j.servo.kp_Nm_per_rad;
-      const double kd = j.servo.kd_Nms_per_rad;
+      // With ServoDamping::Joint the servo's kd is joint damping (writeJoint()).
+      const double kd = options_.servo_damping == ServoDamping::Actuator ? j.servo.kd_Nms_per_rad : 0.0;
       xml += "    <general name=\"" + xmlEscape(j.name) + "\" joint=\"" + xmlEscape(j.name) +
              "\" gaintype=\"fixed\" gainprm=\"" + num(kp) + "\" biastype=\"affine\" biasprm=\"0 " +
              num(-kp) + " " + num(-kd) + "\" ctrllimited=\"false\"";
@@ -501,7 +502,10 @@ class RobotWriter {
     if (a.position_limited) a.reference_rad = std::clamp(a.reference_rad, a.lower_rad, a.upper_rad);
     xml += ind + "<joint name=\"" + xmlEscape(j.name) + "\" type=\"" + type + "\" axis=\"" +
            vec3(axis.x(), axis.y(), axis.z()) + "\" armature=\"" + num(a.servo.armature_kgm2) +
-           "\" damping=\"" + num(a.servo.damping_Nms_per_rad) + "\"";
+           "\" damping=\"" +
+           num(a.servo.damping_Nms_per_rad +
+               (options_.servo_damping == ServoDamping::Joint ? a.servo.kd_Nms_per_rad : 0.0)) +
+           "\"";
     if (a.position_limited) {
       // Mechanical stops: MuJoCo joint-limit constraints.
       xml += " limited=\"true\" range=\"" + num(a.lower_rad) + " " + num(a.upper_rad) + "\"";
@@ -584,7 +588,11 @@ void checkEulerStability(const WorldModel& world, const mjModel* model) {
   const double h = world.options.timestep_s;
   Eigen::VectorXd sqrt_kd(n), sqrt_kp(n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    sqrt_kd[i] = std::sqrt(std::max(0.0, world.joints[static_cast<size_t>(i)].servo.kd_Nms_per_rad));
+    // Joint damping (ServoDamping::Joint) is implicit: only the actuator's kd counts.
+    const double kd = world.options.servo_damping == ServoDamping::Actuator
+                          ? world.joints[static_cast<size_t>(i)].servo.kd_Nms_per_rad
+                          : 0.0;
+    sqrt_kd[i] = std::sqrt(std::max(0.0, kd));
     sqrt_kp[i] = std::sqrt(std::max(0.0, world.joints[static_cast<size_t>(i)].servo.kp_Nm_per_rad));
   }
   const Eigen::MatrixXd sym = 0.5 * (minv + minv.transpose());

@@ -149,6 +149,8 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
     int controlled_index = -1;  ///< index in the controller's joint order, -1 if not commanded
     double kp = 0.0;
     double kd = 0.0;
+    double damping = 0.0;     ///< the joint's own viscous damping
+    double kd_now = 0.0;      ///< the kd the current mode applies
     double lower = 0.0;
     double upper = 0.0;
     bool limited = false;
@@ -162,6 +164,10 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
   HalStatus fail(const char* what);
   void setServoGains(ServoMode mode);
   void setServoGain(size_t actuator, ServoMode mode);
+  /// The servo's torque on its joint: the actuator's, less kd qd with ServoDamping::Joint.
+  double servoTorque(size_t actuator) const;
+  /// ServoDamping::Joint: each effort-limited actuator's force range, shifted by kd qd.
+  void updateServoForceRanges();
   HalStatus writeModes(const JointCommand& desired, const ServoMode* joint_modes,
                        JointCommand& applied);
   void forwardAfterStateChange();

@@ -114,7 +114,7 @@ struct SoftSoleOptions {
   /// force; below that it creeps at (tangential force / (friction * normal force)) times this
   /// speed [m/s] (the stiction speed; a whole sole carrying 5 % of its load sideways creeps
   /// at 1/14 of it). MuJoCo 2.2 would give the friction rows the foam's softness instead.
-  double friction_stiction_speed_mps = 5e-4;
+  double friction_stiction_speed_mps = 1e-3;
   /// Time constant of the friction rows' velocity servo [s] (<= 0: two physics steps, MuJoCo's
   /// minimum for a stable reference acceleration).
   double friction_timeconst_s = 0.0;
@@ -130,9 +130,23 @@ enum class Integrator {
 };
 const char* toString(Integrator integrator);
 
+/// Where each servo's velocity gain kd acts (see sim/world/world.cpp).
+enum class ServoDamping {
+  /// In the actuator: tau = kp (q* - q) + kd (qd* - qd) + tau_ff, clamped at the effort as a
+  /// whole. Under the Euler integrator kd is explicit, which bounds the physics step.
+  Actuator,
+  /// kd as joint damping, which MuJoCo's Euler step treats implicitly (stable at any kd, the
+  /// step is then bounded by kp alone); the actuator keeps kp (q* - q) + kd qd* + tau_ff. The
+  /// effort still bounds the servo's whole torque: the HAL shifts the actuator's force range
+  /// by kd qd at every write(), so that actuator minus kd qd stays within the effort.
+  Joint,
+};
+const char* toString(ServoDamping damping);
+
 struct WorldOptions {
   double timestep_s = 0.001;  ///< physics step [s]
   Integrator integrator = Integrator::Euler;
+  ServoDamping servo_damping = ServoDamping::Actuator;
   double gravity_mps2 = 9.81;
   TerrainKind terrain = TerrainKind::Flat;
   FlatTerrainOptions flat;
