@@ -12,6 +12,10 @@
 //     ctrl = q* + (kd qd* + tau_ff) / kp, so the whole PD + feed-forward sum is clamped by
 //     one forcerange = URDF effort, as on the real servo. Armature (rotor inertia through
 //     the gear) and viscous damping are joint properties and act in every servo mode.
+//     ServoDamping::Joint moves the servo's -kd qd into the joint damping (bias [0, -kp, 0],
+//     damping + kd), where the Euler step treats it implicitly; the HAL shifts the force
+//     range by kd qd at each write so that the servo's whole torque still stays within the
+//     effort, and sets the joint damping per servo mode.
 //   - Integrator: semi-implicit Euler by default. MuJoCo's Euler treats joint damping
 //     implicitly but actuator forces (the servo's kd) explicitly. Its implicit integrator
 //     treats kd implicitly too but costs about twice as much per step on this model
@@ -20,7 +24,7 @@
 //     h, stability needs 2 b + a < 4 with a = kp h^2 / m, b = kd h / m; for the robot, m is
 //     the free-floating mass matrix at half-sitting (checkEulerStability(), called by
 //     finishLoadedModel(): it rejects Euler above 2 b + a = 3; HRP-4: 0.93 at 1 ms, 2.37 at
-//     2.5 ms).
+//     2.5 ms; with ServoDamping::Joint b = 0 and a = 0.36 at 5 ms).
 //   - Solver Newton with elliptic friction cones: Newton converges in a few iterations on
 //     the small contact problems of two feet, and elliptic cones are the exact Coulomb
 //     cone (pyramids bias the tangential force, and could not separate the soft soles'
