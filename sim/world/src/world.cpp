@@ -53,7 +53,6 @@
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -300,7 +299,6 @@ class RobotWriter {
 
   int footGeomCount() const { return foot_geoms_[0] + foot_geoms_[1]; }
   int footBoxCount() const { return foot_boxes_; }
-  int padCount() const { return pad_count_; }
   const std::vector<SolePad>& pads(Side s) const { return pads_[static_cast<size_t>(index(s))]; }
   int limitedJointCount() const { return limited_joints_; }
   const std::string& rootName() const { return root_name_; }
@@ -360,7 +358,6 @@ class RobotWriter {
              " 0.001 0.5 2\" user=\"1 " + num(so.friction_stiction_speed_mps) + " " + num(so.friction_timeconst_s) + " " +
              num(p.stiffness_N_per_m) + "\" rgba=\"0.2 0.6 0.3 1\"/>\n";
       ++foot_geoms_[k];
-      ++pad_count_;
     }
   }
 
@@ -535,7 +532,6 @@ class RobotWriter {
   int foot_boxes_ = 0;
   int limited_joints_ = 0;
   std::array<std::vector<SolePad>, 2> pads_;
-  int pad_count_ = 0;
 };
 
 void validateOptions(const WorldOptions& o) {
