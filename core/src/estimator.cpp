@@ -339,35 +339,38 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   solveBase(weights, R0, R_world_base, p_world_base);
   anchor_ = anchor_now;
 
-  // 5. The kinematics of step 1 moved to the estimated base.
+  // 5. The estimated base. The kinematics of step 1 stay in the base frame: only the few
+  // world quantities below are mapped, instead of moving every frame.
   Eigen::Isometry3d base_pose_world = Eigen::Isometry3d::Identity();
   base_pose_world.linear() = R_world_base;
   base_pose_world.translation() = p_world_base;
-  if (!moveBase(model, data, base_pose_world)) {
-    out_.kinematics_valid = false;
-    return false;
-  }
   R_world_base_held_ = R_world_base;
   have_orientation_ = true;
+  std::array<Eigen::Isometry3d, 2> X_world_sole;
+  for (size_t k = 0; k < 2; ++k) X_world_sole[k] = base_pose_world * X_base_sole_[k];
 
   // 6. Velocities: base angular velocity from the gyro, base linear velocity such that the
-  // weighted anchor sole origins stand still, then the COM velocity.
-  const Eigen::Matrix3d R_world_imu = framePose(data, imu_frame_).linear();
+  // weighted anchor sole origins stand still, then the COM velocity. The kinematic
+  // velocities are linear in v and rotate with the frame: computed in base axes (v in base
+  // axes, the data at the base origin) and rotated to world.
+  const Eigen::Matrix3d R_world_imu = R_world_base * framePose(data, imu_frame_).linear();
   if (imu_ok) gyro_world_held_ = R_world_imu * state.imu.angular_velocity_imu;
   v_.setZero();
-  v_.segment<3>(3) = gyro_world_held_;
+  v_.segment<3>(3) = R_world_base.transpose() * gyro_world_held_;
   v_.tail(model.numJoints()) = state.joint_velocity;
-  Eigen::Vector3d base_lin_vel = Eigen::Vector3d::Zero();
+  Eigen::Vector3d base_lin_vel_base = Eigen::Vector3d::Zero();
   for (size_t k = 0; k < 2; ++k) {
     if (weights[k] <= 0.0) continue;
     Eigen::Matrix<double, 6, 1> sole_vel;
     frameVelocity(model, data, frames_[k].sole, v_, sole_vel);
-    base_lin_vel -= weights[k] * sole_vel.head<3>();
+    base_lin_vel_base -= weights[k] * sole_vel.head<3>();
   }
-  v_.head<3>() = base_lin_vel;
-  Eigen::Vector3d com_vel_kinematic = Eigen::Vector3d::Zero();
-  comVelocity(model, data, v_, com_vel_kinematic);
-  const Eigen::Vector3d com_world = centerOfMass(data);
+  v_.head<3>() = base_lin_vel_base;
+  const Eigen::Vector3d base_lin_vel = R_world_base * base_lin_vel_base;
+  Eigen::Vector3d com_vel_base = Eigen::Vector3d::Zero();
+  comVelocity(model, data, v_, com_vel_base);
+  const Eigen::Vector3d com_vel_kinematic = R_world_base * com_vel_base;
+  const Eigen::Vector3d com_world = base_pose_world * centerOfMass(data);
   Eigen::Vector3d com_vel_raw = com_vel_kinematic;
   if (config_.com_velocity_source == ComVelocitySource::FiniteDifference && have_com_prev_)
     com_vel_raw = (com_world - com_prev_world_) / config_.control_period_s;
@@ -393,14 +396,14 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
 
   // 7. Per-foot outputs in world, and the net ZMP about a local point.
   Eigen::Vector3d p_ref = Eigen::Vector3d::Zero();
-  for (size_t k = 0; k < 2; ++k) p_ref += 0.5 * framePose(data, frames_[k].sole).translation();
+  for (size_t k = 0; k < 2; ++k) p_ref += 0.5 * X_world_sole[k].translation();
   p_ref.z() = out_.ground_height_world;
   Eigen::Vector3d net_force = Eigen::Vector3d::Zero();
   Eigen::Vector3d net_moment_ref = Eigen::Vector3d::Zero();
   bool zmp_computable = true;
   for (size_t k = 0; k < 2; ++k) {
     FootEstimate& foot = out_.foot[k];
-    foot.sole_pose_world = framePose(data, frames_[k].sole);
+    foot.sole_pose_world = X_world_sole[k];
     const Eigen::Matrix3d& R_world_sole = foot.sole_pose_world.linear();
     const Eigen::Vector3d& p_world_sole = foot.sole_pose_world.translation();
     foot.anchor_pose_world.linear() = rotationZ(anchor_heading_[k]);

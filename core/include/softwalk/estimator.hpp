@@ -204,7 +204,8 @@ class Estimator {
   const EstimatorOutput& output() const { return out_; }
   const EstimatorConfig& config() const { return config_; }
   bool initialized() const { return data_.has_value(); }
-  /// Forward kinematics at the last estimated configuration (valid when has_estimate).
+  /// Forward kinematics of the last tick's encoders with the base frame at the origin
+  /// (valid when has_estimate); output().base_pose_world places it in the world.
   const KinematicData& kinematics() const { return *data_; }
   const KinematicModel& model() const { return *model_; }
   /// Mass whose weight is removed from each F/T reading [kg] (0 without compensation).
