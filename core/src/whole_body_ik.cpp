@@ -33,6 +33,13 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R_des, const Eigen::Matrix3
 
 bool finiteIsometry(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
+// The small rotation from R_old to R_new as a rotation vector in world, to first order:
+// the skew part of R_new R_old^T (sin of the angle; the predictor needs no more).
+Eigen::Vector3d smallRotation(const Eigen::Matrix3d& R_new, const Eigen::Matrix3d& R_old) {
+  const Eigen::Matrix3d M = R_new * R_old.transpose();
+  return 0.5 * Eigen::Vector3d(M(2, 1) - M(1, 2), M(0, 2) - M(2, 0), M(1, 0) - M(0, 1));
+}
+
 void requireFinite(double v, const char* name) {
   if (!std::isfinite(v))
     throw std::invalid_argument(std::string("WholeBodyIkConfig.") + name + " must be finite");
@@ -220,7 +227,7 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
                                  const Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1>& is_leg,
                                  std::string why_not) {
   closed_form_ = false;
-  have_last_com_target_ = false;
+  have_last_ = false;
   leg_joint_ = leg_joint;
   is_leg_ = is_leg;
   if (!config_.closed_form_legs && why_not.empty()) why_not = "disabled (closed_form_legs: false)";
@@ -243,6 +250,7 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
     for (size_t k = 0; k < 2; ++k) {
       const int root = model_->jointFrame(leg_joint_[k][0]);
       leg_root_frame_[k] = root;
+      leg_frames_begin_[k] = leg_frames_.size();
       for (int f = root; f < model_->numFrames(); ++f) {
         int a = f;
         while (a > root) a = model_->frameParent(a);
@@ -261,10 +269,10 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
         lf.mass = model_->frameMass(f);
         if (j >= 0) {
           const Eigen::Vector3d& u = model_->jointAxisLocal(j);
-          for (int a = 0; a < 3; ++a)
-            if (std::abs(std::abs(u[a]) - 1.0) < 1e-15) {
-              lf.axis = a;
-              lf.axis_sign = u[a] > 0.0 ? 1.0 : -1.0;
+          for (int i = 0; i < 3; ++i)
+            if (std::abs(std::abs(u[i]) - 1.0) < 1e-15) {
+              lf.axis = i;
+              lf.axis_sign = u[i] > 0.0 ? 1.0 : -1.0;
             }
         }
         slot_of[static_cast<size_t>(f)] = lf.slot;
@@ -276,18 +284,21 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
       for (int f = torso_frame_; f > 0; f = model_->frameParent(f))
         if (f == root && why_not.empty()) why_not = "the torso frame is in a leg";
     }
+    leg_frames_begin_[2] = leg_frames_.size();
     leg_pose_.assign(leg_frames_.size(), Eigen::Isometry3d::Identity());
-    double legs_mass = 0.0;
-    for (const LegFrame& lf : leg_frames_) legs_mass += lf.mass;
-    upper_mass_ = model_->totalMass() - legs_mass;
+    for (size_t k = 0; k < 2; ++k) {
+      leg_mass_[k] = 0.0;
+      for (size_t i = leg_frames_begin_[k]; i < leg_frames_begin_[k + 1]; ++i) leg_mass_[k] += leg_frames_[i].mass;
+    }
+    upper_mass_ = model_->totalMass() - leg_mass_[0] - leg_mass_[1];
     upper_q_ = half_sitting_;
     upper_valid_ = false;
   }
   closed_form_why_not_ = why_not;
   if (!why_not.empty()) return;
 
-  // dc/dp at half-sitting with the feet fixed, by central differences: the start of the
-  // Broyden estimate (and where it returns if it degenerates).
+  // Each leg's dL/dp at half-sitting with the feet fixed, by central differences: the
+  // start of the Broyden estimates (and where they return if they degenerate).
   Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
   forwardKinematics(*model_, *data_, base, half_sitting_);
   WholeBodyIkTargets feet;
@@ -295,7 +306,7 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
     feet.sole_pose_world[static_cast<size_t>(s)] = framePose(*data_, sole_frame_[static_cast<size_t>(s)]);
   constexpr double kStep = 1e-4;
   for (int a = 0; a < 3; ++a) {
-    Eigen::Vector3d c[2];
+    std::array<std::array<Eigen::Vector3d, 2>, 2> mc;  // [sign][leg]
     for (int sign = 0; sign < 2; ++sign) {
       base.translation() = Eigen::Vector3d::Zero();
       base.translation()[a] = sign == 0 ? -kStep : kStep;
@@ -304,15 +315,54 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
         closed_form_why_not_ = "the legs cannot reach half-sitting's feet 0.1 mm away";
         return;
       }
-      c[sign] = data_->com_world;
+      for (size_t k = 0; k < 2; ++k)
+        mc[static_cast<size_t>(sign)][k] = data_->subtree_mass_com_world[static_cast<size_t>(leg_root_frame_[k])];
     }
-    com_jac_init_.col(a) = (c[1] - c[0]) / (2.0 * kStep);
+    for (size_t k = 0; k < 2; ++k) leg_jac_init_[k].col(a) = (mc[1][k] - mc[0][k]) / (2.0 * kStep);
   }
-  if (!(std::abs(com_jac_init_.determinant()) > 1e-3)) {
+  // Each leg's dL/dtheta for a small turn of its sole target about the sole origin, and
+  // of the pelvis about its origin (the feet held), in pelvis axes: the predictor's terms
+  // for the targets' orientations, which move a little every tick (the admittance turns
+  // the stance soles), kept at their half-sitting values.
+  for (int a = 0; a < 3; ++a) {
+    std::array<std::array<Eigen::Vector3d, 2>, 2> sole_turn;    // [sign][leg]
+    std::array<std::array<Eigen::Vector3d, 2>, 2> pelvis_turn;  // [sign][leg]
+    for (int sign = 0; sign < 2; ++sign) {
+      const Eigen::Matrix3d turn(Eigen::AngleAxisd(sign == 0 ? -kStep : kStep, Eigen::Vector3d::Unit(a)));
+      for (size_t k = 0; k < 2; ++k) {
+        WholeBodyIkTargets turned = feet;
+        turned.sole_pose_world[k].linear() = turn * feet.sole_pose_world[k].linear();
+        base = Eigen::Isometry3d::Identity();
+        q_cur_ = half_sitting_;
+        if (!placeLegs(turned, base) || !forwardKinematics(*model_, *data_, base, q_cur_)) {
+          closed_form_why_not_ = "the legs cannot reach half-sitting's feet turned by 0.1 mrad";
+          return;
+        }
+        sole_turn[static_cast<size_t>(sign)][k] =
+            data_->subtree_mass_com_world[static_cast<size_t>(leg_root_frame_[k])];
+      }
+      base = Eigen::Isometry3d::Identity();
+      base.linear() = turn;
+      q_cur_ = half_sitting_;
+      if (!placeLegs(feet, base) || !forwardKinematics(*model_, *data_, base, q_cur_)) {
+        closed_form_why_not_ = "the legs cannot reach half-sitting's feet with the pelvis turned by 0.1 mrad";
+        return;
+      }
+      for (size_t k = 0; k < 2; ++k)
+        pelvis_turn[static_cast<size_t>(sign)][k] =
+            data_->subtree_mass_com_world[static_cast<size_t>(leg_root_frame_[k])];
+    }
+    for (size_t k = 0; k < 2; ++k) {
+      leg_sole_turn_jac_[k].col(a) = (sole_turn[1][k] - sole_turn[0][k]) / (2.0 * kStep);
+      leg_pelvis_turn_jac_[k].col(a) = (pelvis_turn[1][k] - pelvis_turn[0][k]) / (2.0 * kStep);
+    }
+  }
+  leg_jac_ = leg_jac_init_;
+  if (!(std::abs(pelvisComMatrix().determinant()) > 1e-3 * std::pow(model_->totalMass(), 3))) {
     closed_form_why_not_ = "the COM does not follow the pelvis at half-sitting (dc/dp singular)";
     return;
   }
-  com_jac_ = com_jac_init_;
+  com_matrix_init_det_ = pelvisComMatrix().determinant();
   closed_form_ = true;
 }
 
@@ -470,33 +520,37 @@ bool WholeBodyIk::placeLegs(const WholeBodyIkTargets& targets, const Eigen::Isom
 
 void WholeBodyIk::legKinematics(const Eigen::Isometry3d& base) {
   // Forward kinematics of the two leg subtrees only (everything else is rigid with the
-  // base this tick): their frames' poses and mass-weighted COMs.
-  leg_mass_com_world_.setZero();
-  for (const LegFrame& lf : leg_frames_) {
-    const Eigen::Isometry3d& parent =
-        lf.parent_slot < 0 ? leg_parent_in_base_[static_cast<size_t>(-1 - lf.parent_slot)]
-                           : leg_pose_[static_cast<size_t>(lf.parent_slot)];
-    Eigen::Isometry3d& pose = leg_pose_[static_cast<size_t>(lf.slot)];
-    pose = (lf.parent_slot < 0 ? base * parent : parent) * model_->framePlacement(lf.frame);
-    if (lf.joint >= 0) {
-      const double angle = q_cur_[lf.joint];
-      if (lf.axis >= 0) {
-        // About a signed coordinate axis of the joint frame (the usual URDF case): only
-        // the two other columns turn, R [.. a b ..] -> [.. c a + s b, -s a + c b ..].
-        const double c = std::cos(angle);
-        const double s = lf.axis_sign * std::sin(angle);
-        const int i = (lf.axis + 1) % 3;
-        const int k = (lf.axis + 2) % 3;
-        const Eigen::Vector3d a = pose.linear().col(i);
-        const Eigen::Vector3d b = pose.linear().col(k);
-        pose.linear().col(i) = c * a + s * b;
-        pose.linear().col(k) = c * b - s * a;
-      } else {
-        pose.linear() = pose.linear() *
-                        Eigen::AngleAxisd(angle, model_->jointAxisLocal(lf.joint)).toRotationMatrix();
+  // base this tick): their frames' poses and each leg's mass-weighted COM.
+  for (size_t leg = 0; leg < 2; ++leg) {
+    Eigen::Vector3d mc = Eigen::Vector3d::Zero();
+    for (size_t n = leg_frames_begin_[leg]; n < leg_frames_begin_[leg + 1]; ++n) {
+      const LegFrame& lf = leg_frames_[n];
+      const Eigen::Isometry3d& parent =
+          lf.parent_slot < 0 ? leg_parent_in_base_[static_cast<size_t>(-1 - lf.parent_slot)]
+                             : leg_pose_[static_cast<size_t>(lf.parent_slot)];
+      Eigen::Isometry3d& pose = leg_pose_[static_cast<size_t>(lf.slot)];
+      pose = (lf.parent_slot < 0 ? base * parent : parent) * model_->framePlacement(lf.frame);
+      if (lf.joint >= 0) {
+        const double angle = q_cur_[lf.joint];
+        if (lf.axis >= 0) {
+          // About a signed coordinate axis of the joint frame (the usual URDF case): only
+          // the two other columns turn, R [.. a b ..] -> [.. c a + s b, -s a + c b ..].
+          const double c = std::cos(angle);
+          const double s = lf.axis_sign * std::sin(angle);
+          const int i = (lf.axis + 1) % 3;
+          const int k = (lf.axis + 2) % 3;
+          const Eigen::Vector3d a = pose.linear().col(i);
+          const Eigen::Vector3d b = pose.linear().col(k);
+          pose.linear().col(i) = c * a + s * b;
+          pose.linear().col(k) = c * b - s * a;
+        } else {
+          pose.linear() = pose.linear() *
+                          Eigen::AngleAxisd(angle, model_->jointAxisLocal(lf.joint)).toRotationMatrix();
+        }
       }
+      if (lf.mass > 0.0) mc += lf.mass * (pose * model_->frameComLocal(lf.frame));
     }
-    if (lf.mass > 0.0) leg_mass_com_world_ += lf.mass * (pose * model_->frameComLocal(lf.frame));
+    leg_mass_com_world_[leg] = mc;
   }
 }
 
@@ -533,17 +587,44 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
   }
   if (!refreshUpperBody(q_ref)) return false;
   base.linear() = targets.pelvis_orientation_world;
-  Eigen::Vector3d p = base.translation();
-  // The COM keeps its offset from the pelvis from one tick to the next to first order:
-  // move the pelvis with the COM target.
-  if (have_last_com_target_) p += com_jac_.inverse() * (targets.com_pos_world - last_com_target_);
-  have_last_com_target_ = false;
-
-  const double inv_mass = 1.0 / model_->totalMass();
+  // The COM is M c = R u + m_up p + L_0 + L_1: the rigid rest of the body (u its sum m c
+  // in the base frame) and the legs, each L = m f + G(p - f) with leg_jac_ = dG/d(p - f)
+  // (f the sole target; the orientations held). Newton on p uses
+  // dc/dp = (m_up I + K_0 + K_1) / M; the first guess predicts each leg from the last
+  // solve and how far its sole target moved since (to first order, both terms).
+  const double total_mass = model_->totalMass();
   const Eigen::Vector3d upper_rotated = base.linear() * upper_mass_com_base_;
-  const double tol = config_.position_tolerance_m;
+  std::array<Eigen::Vector3d, 2> foot;
+  for (size_t k = 0; k < 2; ++k) foot[k] = targets.sole_pose_world[k].translation();
+  Eigen::Vector3d p = base.translation();
+  if (have_last_) {
+    const Eigen::Matrix3d& R_pelvis = base.linear();
+    const Eigen::Vector3d pelvis_turn = R_pelvis.transpose() * smallRotation(R_pelvis, last_pelvis_R_);
+    Eigen::Vector3d rhs = total_mass * targets.com_pos_world - upper_rotated - upper_mass_ * last_p_;
+    for (size_t k = 0; k < 2; ++k) {
+      const Eigen::Vector3d df = foot[k] - last_foot_[k];
+      const Eigen::Vector3d sole_turn =
+          R_pelvis.transpose() * smallRotation(targets.sole_pose_world[k].linear(), last_sole_R_[k]);
+      // First order in the targets' moves; the terms of higher order are taken as those
+      // the last tick's prediction missed (they vary smoothly along a walk).
+      predicted_mc_[k] = last_leg_mc_[k] + leg_mass_[k] * df - leg_jac_[k] * df +
+                         R_pelvis * (leg_sole_turn_jac_[k] * sole_turn + leg_pelvis_turn_jac_[k] * pelvis_turn);
+      rhs -= predicted_mc_[k] + last_miss_[k];
+    }
+    const Eigen::Vector3d dp = pelvisComMatrix().inverse() * rhs;
+    for (size_t k = 0; k < 2; ++k) predicted_mc_[k] += leg_jac_[k] * dp;
+    p = last_p_ + dp;
+  }
+  const bool predicted = have_last_;
+  have_last_ = false;
+  // The secant updates come from the evaluations within this tick only: from one tick to
+  // the next the orientations move too, which the model leaves out, and such secants
+  // were seen to spoil the estimate (the residual after one step 100x larger).
+  bool have_prev = false;
   Eigen::Vector3d p_prev = p;
-  Eigen::Vector3d c_prev = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, 2> mc_prev = last_leg_mc_;
+
+  const double tol = config_.position_tolerance_m;
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   bool converged = false;
   int steps = 0;
@@ -551,17 +632,23 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
     base.translation() = p;
     if (!placeLegs(targets, base)) return false;
     legKinematics(base);
-    c = inv_mass * (upper_rotated + upper_mass_ * p + leg_mass_com_world_);
-    if (it > 0) {
-      // Broyden's update: the secant condition J dp = dc along the last step.
-      const Eigen::Vector3d dp = p - p_prev;
-      const double dp2 = dp.squaredNorm();
-      if (dp2 > 1e-24) com_jac_ += ((c - c_prev) - com_jac_ * dp) * dp.transpose() / dp2;
+    if (it == 0)
+      for (size_t k = 0; k < 2; ++k)
+        last_miss_[k] = predicted ? Eigen::Vector3d(leg_mass_com_world_[k] - predicted_mc_[k]) : Eigen::Vector3d::Zero();
+    if (have_prev) {
+      // Broyden's update per leg: the secant condition K s = y along the last move.
+      const Eigen::Vector3d step = p - p_prev;
+      const double s2 = step.squaredNorm();
+      for (size_t k = 0; k < 2; ++k) {
+        const Eigen::Vector3d y = leg_mass_com_world_[k] - mc_prev[k];
+        if (s2 > 1e-24) leg_jac_[k] += (y - leg_jac_[k] * step) * step.transpose() / s2;
+      }
       // A degenerate estimate (rounding on tiny steps) starts over from half-sitting's.
-      const double det = com_jac_.determinant();
-      if (!(std::abs(det) > 0.25 * std::abs(com_jac_init_.determinant())) || !std::isfinite(det))
-        com_jac_ = com_jac_init_;
+      const double det = pelvisComMatrix().determinant();
+      if (!(std::abs(det) > 0.25 * std::abs(com_matrix_init_det_)) || !std::isfinite(det))
+        leg_jac_ = leg_jac_init_;
     }
+    c = (upper_rotated + upper_mass_ * p + leg_mass_com_world_[0] + leg_mass_com_world_[1]) / total_mass;
     const Eigen::Vector3d err = targets.com_pos_world - c;
     if (err.norm() <= tol) {
       converged = true;
@@ -569,8 +656,9 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
     }
     if (it == config_.closed_form_max_iterations) break;
     p_prev = p;
-    c_prev = c;
-    p += com_jac_.inverse() * err;
+    mc_prev = leg_mass_com_world_;
+    have_prev = true;
+    p += pelvisComMatrix().inverse() * (total_mass * err);
     ++steps;
   }
   if (!converged) return false;
@@ -589,8 +677,12 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
   if (e_.segment<3>(kRowTorso).norm() > config_.orientation_tolerance_rad) return false;
   if (!highPriorityConverged()) return false;
   result.iterations = steps;
-  last_com_target_ = targets.com_pos_world;
-  have_last_com_target_ = true;
+  last_p_ = p;
+  last_foot_ = foot;
+  last_pelvis_R_ = base.linear();
+  for (size_t k = 0; k < 2; ++k) last_sole_R_[k] = targets.sole_pose_world[k].linear();
+  last_leg_mc_ = leg_mass_com_world_;
+  have_last_ = true;
   return true;
 }
 

@@ -66,9 +66,14 @@
 // (the controller's targets are built so). solve() then does, instead of the iteration:
 //   - pelvis orientation := its target, non-leg joints := the posture;
 //   - pelvis position p: Newton on c(p) = c_des, where each evaluation places both feet
-//     by LegIk (so they are exact) and runs forward kinematics for the COM; dc/dp is a
-//     3x3 Broyden estimate kept from tick to tick (started from finite differences at
-//     half-sitting), and p starts from the last solution moved by the COM target's change;
+//     by LegIk (so they are exact) and runs forward kinematics of the legs for the COM.
+//     Each leg's mass-weighted COM is modelled as L = m f + G(p - f) (f its sole
+//     target): dG/d(p - f) is a 3x3 Broyden estimate per leg, updated within each tick
+//     (started from finite differences at half-sitting). p starts from a prediction: the
+//     last solution moved by the COM target's change, each leg moved to first order by its
+//     sole target's translation and turn and the pelvis's turn (the turn terms by finite
+//     differences at half-sitting), plus what the last tick's prediction missed. Along a
+//     walk three ticks in four then need no Newton step: one evaluation of the legs;
 //   - accepted only if the COM converges, every joint stays inside the tick's box
 //     (position limits and velocity budget) and the torso error is within tolerance;
 //     otherwise the numerical iteration runs from the tick's input as if there were no
@@ -251,7 +256,7 @@ class WholeBodyIk {
                   const std::array<const Eigen::Isometry3d*, 2>& sole_pose,
                   const Eigen::Matrix3d& torso_orientation, const Eigen::Vector3d& com,
                   double& cost, double& cost_high);
-  /// FK of the leg subtrees at (base, q_cur_) into leg_pose_ and leg_mass_com_world_.
+  /// FK of the leg subtrees at (base, q_cur_) into leg_pose_ and leg_mass_com_world_ (per leg).
   void legKinematics(const Eigen::Isometry3d& base);
   /// The rigid rest of the body at the posture q_ref (cached while q_ref does not change).
   bool refreshUpperBody(const Eigen::VectorXd& q_ref);
@@ -308,10 +313,32 @@ class WholeBodyIk {
   std::array<LegIk, 2> leg_ik_;
   std::array<std::array<int, 6>, 2> leg_joint_{};
   Eigen::Matrix<std::int8_t, Eigen::Dynamic, 1> is_leg_;  ///< per joint
-  Eigen::Matrix3d com_jac_init_ = Eigen::Matrix3d::Identity();  ///< dc/dp at half-sitting
-  Eigen::Matrix3d com_jac_ = Eigen::Matrix3d::Identity();       ///< Broyden estimate
-  Eigen::Vector3d last_com_target_ = Eigen::Vector3d::Zero();
-  bool have_last_com_target_ = false;  ///< the last solve was closed-form and converged
+  // A leg's mass-weighted COM L = m f + G(p - f) (f its sole target, p the pelvis, the
+  // orientations held): leg_jac_ is dG/d(p - f), a Broyden estimate per leg updated by
+  // every pair of evaluations, within a tick and from one tick to the next.
+  std::array<Eigen::Matrix3d, 2> leg_jac_init_{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
+  std::array<Eigen::Matrix3d, 2> leg_jac_{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
+  /// dL/dtheta of each leg (pelvis axes, at half-sitting) for a turn of its sole target
+  /// and for a turn of the pelvis, the feet held.
+  std::array<Eigen::Matrix3d, 2> leg_sole_turn_jac_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  std::array<Eigen::Matrix3d, 2> leg_pelvis_turn_jac_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  std::array<double, 2> leg_mass_{0.0, 0.0};
+  double com_matrix_init_det_ = 1.0;  ///< det of pelvisComMatrix() at half-sitting
+  /// M dc/dp with the feet held: m_up I + K_0 + K_1.
+  Eigen::Matrix3d pelvisComMatrix() const {
+    return upper_mass_ * Eigen::Matrix3d::Identity() + leg_jac_[0] + leg_jac_[1];
+  }
+  /// The last converged closed-form solve: pelvis pose, sole targets, leg sums m c.
+  bool have_last_ = false;
+  Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, 2> last_foot_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Eigen::Vector3d, 2> last_leg_mc_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Matrix3d last_pelvis_R_ = Eigen::Matrix3d::Identity();
+  /// Per leg: the first-order prediction of this tick's first evaluation, and what the
+  /// last first evaluation differed from its prediction by (zero after a reset).
+  std::array<Eigen::Vector3d, 2> predicted_mc_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Eigen::Vector3d, 2> last_miss_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  std::array<Eigen::Matrix3d, 2> last_sole_R_{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
   struct LegFrame {
     int frame = -1;
     int slot = -1;         ///< in leg_pose_
@@ -322,6 +349,7 @@ class WholeBodyIk {
     double mass = 0.0;
   };
   std::vector<LegFrame> leg_frames_;  ///< both leg subtrees, parents first
+  std::array<size_t, 3> leg_frames_begin_{0, 0, 0};  ///< leg k: [begin[k], begin[k + 1])
   std::array<int, 2> leg_root_frame_{-1, -1};
   std::array<int, 2> leg_sole_slot_{-1, -1};
   template <typename T>
@@ -329,7 +357,7 @@ class WholeBodyIk {
   AlignedVector<Eigen::Isometry3d> leg_pose_;  ///< world, by slot
   std::array<Eigen::Isometry3d, 2> leg_parent_in_base_{Eigen::Isometry3d::Identity(),
                                                        Eigen::Isometry3d::Identity()};
-  Eigen::Vector3d leg_mass_com_world_ = Eigen::Vector3d::Zero();
+  std::array<Eigen::Vector3d, 2> leg_mass_com_world_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   double upper_mass_ = 0.0;
   Eigen::Vector3d upper_mass_com_base_ = Eigen::Vector3d::Zero();  ///< sum m c, base frame
   Eigen::Matrix3d upper_torso_in_base_ = Eigen::Matrix3d::Identity();
