@@ -332,11 +332,15 @@ inline void fillStatus(softwalk_lcm::controller_status_t& m, int64_t utime, cons
   m.swing_progress = tel.reference.swing_progress;
   // The wire's IK_* bits are the solver's flags, bit for bit.
   using Cs = softwalk_lcm::controller_status_t;
-  static_assert(Cs::IK_CONVERGED == kIkConverged && Cs::IK_MAX_ITERATIONS == kIkMaxIterations &&
-                Cs::IK_STALLED == kIkStalled && Cs::IK_POSITION_LIMIT_ACTIVE == kIkPositionLimitActive &&
-                Cs::IK_VELOCITY_LIMIT_ACTIVE == kIkVelocityLimitActive &&
-                Cs::IK_INPUT_CLAMPED == kIkInputClamped && Cs::IK_INVALID_INPUT == kIkInvalidInput &&
-                Cs::IK_NOT_INITIALIZED == kIkNotInitialized && Cs::IK_CLOSED_FORM == kIkClosedForm);
+  constexpr auto bit = [](auto flag) { return static_cast<long long>(flag); };
+  static_assert(bit(Cs::IK_CONVERGED) == bit(kIkConverged) && bit(Cs::IK_MAX_ITERATIONS) == bit(kIkMaxIterations) &&
+                bit(Cs::IK_STALLED) == bit(kIkStalled) &&
+                bit(Cs::IK_POSITION_LIMIT_ACTIVE) == bit(kIkPositionLimitActive) &&
+                bit(Cs::IK_VELOCITY_LIMIT_ACTIVE) == bit(kIkVelocityLimitActive) &&
+                bit(Cs::IK_INPUT_CLAMPED) == bit(kIkInputClamped) &&
+                bit(Cs::IK_INVALID_INPUT) == bit(kIkInvalidInput) &&
+                bit(Cs::IK_NOT_INITIALIZED) == bit(kIkNotInitialized) &&
+                bit(Cs::IK_CLOSED_FORM) == bit(kIkClosedForm));
   m.ik_flags = static_cast<int32_t>(tel.ik.flags);
   m.ik_iterations = tel.ik.iterations;
   m.ik_factorizations = tel.ik.factorizations;
