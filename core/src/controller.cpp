@@ -186,6 +186,7 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
   state_ = ControllerState::Init;
   safety_event_ = SafetyEvent::None;
   tick_ = 0;
+  support_tick_ = -1;
   time_s_ = 0.0;
   phase_time_s_ = 0.0;
   invalid_ticks_ = 0;
@@ -254,7 +255,10 @@ bool Controller::checkSafety() noexcept {
   }
   // COM ground projection against the support hull of the feet the WPG has on the ground.
   // The WPG has not been updated yet this tick: these are the previous reference's feet.
-  const geometry2d::ConvexPolygon support = supportPolygon(wpg_.last().phase, est, model_.sole);
+  support_phase_ = wpg_.last().phase;
+  support_tick_ = tick_;
+  telemetry_.support_world = supportPolygon(support_phase_, est, model_.sole);
+  const geometry2d::ConvexPolygon& support = telemetry_.support_world;
   bool inside = false;
   const Eigen::Vector2d com = est.com_pos_world.head<2>();
   const Eigen::Vector2d nearest = geometry2d::nearestPoint(support, com, &inside);
@@ -414,8 +418,10 @@ void Controller::update(const hal::RobotState& state, hal::JointCommand& command
   telemetry_.safety_event = safety_event_;
   // The support area the tick ends with: this tick's reference feet at this tick's
   // estimated sole poses (what the log and the simulator's ZMP metric look at).
+  // (The safety check's hull when it was built this tick for the same feet.)
   const EstimatorOutput& est = estimator_.output();
-  telemetry_.support_world = supportPolygon(telemetry_.reference.phase, est, model_.sole);
+  if (support_tick_ != tick_ - 1 || support_phase_ != telemetry_.reference.phase)
+    telemetry_.support_world = supportPolygon(telemetry_.reference.phase, est, model_.sole);
   telemetry_.support_box_world = supportBoundingBox(telemetry_.reference.phase, est, model_.sole);
 }
 

@@ -197,6 +197,10 @@ class Controller {
   ControllerState state_ = ControllerState::Init;
   SafetyEvent safety_event_ = SafetyEvent::None;
   int64_t tick_ = 0;
+  /// The feet and the tick of the support hull the safety check last built (reused for
+  /// the telemetry when the reference kept those feet).
+  StancePhase support_phase_ = StancePhase::DoubleSupport;
+  int64_t support_tick_ = -1;
   double time_s_ = 0.0;
   double phase_time_s_ = 0.0;
   int invalid_ticks_ = 0;
