@@ -33,6 +33,10 @@ Eigen::Vector3d rotationError(const Eigen::Matrix3d& R_des, const Eigen::Matrix3
 
 bool finiteIsometry(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
+// A sole target's turn from one tick to the next above which its term of the first guess
+// is learnt (1 mrad): below it, what the guess misses is mostly other terms.
+constexpr double kMinLearnedTurn2 = 1e-6;
+
 // The small rotation from R_old to R_new as a rotation vector in world, to first order:
 // the skew part of R_new R_old^T (sin of the angle; the predictor needs no more).
 Eigen::Vector3d smallRotation(const Eigen::Matrix3d& R_new, const Eigen::Matrix3d& R_old) {
@@ -353,11 +357,12 @@ void WholeBodyIk::initClosedForm(const RobotDescription& robot,
             data_->subtree_mass_com_world[static_cast<size_t>(leg_root_frame_[k])];
     }
     for (size_t k = 0; k < 2; ++k) {
-      leg_sole_turn_jac_[k].col(a) = (sole_turn[1][k] - sole_turn[0][k]) / (2.0 * kStep);
+      leg_sole_turn_jac_init_[k].col(a) = (sole_turn[1][k] - sole_turn[0][k]) / (2.0 * kStep);
       leg_pelvis_turn_jac_[k].col(a) = (pelvis_turn[1][k] - pelvis_turn[0][k]) / (2.0 * kStep);
     }
   }
   leg_jac_ = leg_jac_init_;
+  leg_sole_turn_jac_ = leg_sole_turn_jac_init_;
   if (!(std::abs(pelvisComMatrix().determinant()) > 1e-3 * std::pow(model_->totalMass(), 3))) {
     closed_form_why_not_ = "the COM does not follow the pelvis at half-sitting (dc/dp singular)";
     return;
@@ -605,6 +610,7 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
       const Eigen::Vector3d df = foot[k] - last_foot_[k];
       const Eigen::Vector3d sole_turn =
           R_pelvis.transpose() * smallRotation(targets.sole_pose_world[k].linear(), last_sole_R_[k]);
+      sole_turn_[k] = sole_turn;
       // First order in the targets' moves; the terms of higher order are taken as those
       // the last tick's prediction missed (they vary smoothly along a walk).
       predicted_mc_[k] = last_leg_mc_[k] + leg_mass_[k] * df - leg_jac_[k] * df +
@@ -632,9 +638,31 @@ bool WholeBodyIk::solveClosedForm(const WholeBodyIkTargets& targets, const Eigen
     base.translation() = p;
     if (!placeLegs(targets, base)) return false;
     legKinematics(base);
-    if (it == 0)
-      for (size_t k = 0; k < 2; ++k)
-        last_miss_[k] = predicted ? Eigen::Vector3d(leg_mass_com_world_[k] - predicted_mc_[k]) : Eigen::Vector3d::Zero();
+    if (it == 0) {
+      for (size_t k = 0; k < 2; ++k) {
+        if (!predicted) {
+          last_miss_[k].setZero();
+          continue;
+        }
+        // A sole target that turned by more than the rest explains: what the prediction
+        // still missed goes to that leg's turn term, a Broyden update along the turn
+        // (the half-sitting value drifts with the leg's configuration); the carried
+        // remainder then keeps only what the turn does not explain.
+        const double turn2 = sole_turn_[k].squaredNorm();
+        if (turn2 > kMinLearnedTurn2) {
+          const Eigen::Vector3d unexplained = leg_mass_com_world_[k] - predicted_mc_[k] - last_miss_[k];
+          const Eigen::Matrix3d update =
+              (base.linear().transpose() * unexplained) * sole_turn_[k].transpose() / turn2;
+          leg_sole_turn_jac_[k] += update;
+          predicted_mc_[k] += base.linear() * (update * sole_turn_[k]);
+          // Back to half-sitting's if the estimate wanders off.
+          if (!((leg_sole_turn_jac_[k] - leg_sole_turn_jac_init_[k]).norm() <=
+                0.5 * leg_sole_turn_jac_init_[k].norm()))
+            leg_sole_turn_jac_[k] = leg_sole_turn_jac_init_[k];
+        }
+        last_miss_[k] = leg_mass_com_world_[k] - predicted_mc_[k];
+      }
+    }
     if (have_prev) {
       // Broyden's update per leg: the secant condition K s = y along the last move.
       const Eigen::Vector3d step = p - p_prev;

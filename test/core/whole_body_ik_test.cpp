@@ -615,16 +615,15 @@ TEST(WholeBodyIk, ClosedFormLegsAgreeWithTheNumericalSolve) {
 
 // Where the closed form does not give the weighted optimum it is not used, and the
 // numerical path answers.
-// The closed-form path's first guess predicts the pelvis from the last solve and the
-// targets' moves (COM, sole positions and orientations, pelvis orientation): along a
-// smooth walk-like motion at 200 Hz most ticks need no Newton step, i.e. one evaluation
-// of the legs. Each of the prediction's terms matters: without the sole-turn terms (the
-// stance sole turns as the admittance turns it) or the carried higher-order miss, well
-// under half of these ticks get by without a step.
-TEST(WholeBodyIk, ClosedFormFirstGuessNeedsNoNewtonStepAlongASmoothWalk) {
+// A smooth walk-like motion at 200 Hz for the closed-form path: the COM sways and moves
+// on, the swing foot goes forward and up turning a little, the stance sole turns back and
+// forth by a few mrad with a jitter of +-jitter_rad about two axes from one tick to the
+// next (as the admittance turns it on gravel). Returns the share of ticks (after the
+// first ten) that took no Newton step; every tick must converge on the closed form.
+double shareWithoutNewtonStep(double jitter_rad) {
   WholeBodyIk ik;
   ik.init(hrp4().model, hrp4().robot, WholeBodyIkConfig{});
-  ASSERT_TRUE(ik.closedFormLegs());
+  EXPECT_TRUE(ik.closedFormLegs());
   Eigen::Isometry3d base = farBase(0.4);
   Eigen::VectorXd q = ik.halfSitting();
   const WholeBodyIkTargets start = targetsFrom(ik, base, q);
@@ -633,7 +632,6 @@ TEST(WholeBodyIk, ClosedFormFirstGuessNeedsNoNewtonStepAlongASmoothWalk) {
   const Eigen::Vector3d left = R_yaw * Eigen::Vector3d::UnitY();
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> jitter(-1.0, 1.0);
-  constexpr double kJitterRad = 3e-4;
   int ticks = 0;
   int no_step = 0;
   double max_com_error = 0.0;
@@ -641,9 +639,6 @@ TEST(WholeBodyIk, ClosedFormFirstGuessNeedsNoNewtonStepAlongASmoothWalk) {
     const double time = 0.005 * k;
     WholeBodyIkTargets t = start;
     t.com_pos_world += 0.03 * std::sin(2.0 * time) * left + 0.02 * time * forward;
-    // The swing foot forward and up, turning a little; the stance sole turned back and
-    // forth by a few mrad, with a jitter of a few 1e-4 rad from one tick to the next (as
-    // the admittance turns it on gravel).
     const double swing = 0.5 - 0.5 * std::cos(M_PI * std::min(time, 2.0));
     Eigen::Isometry3d& right = t.sole_pose_world[index(Side::Right)];
     right.translation() += 0.1 * swing * forward + 0.04 * std::sin(M_PI * swing) * Eigen::Vector3d::UnitZ();
@@ -652,21 +647,33 @@ TEST(WholeBodyIk, ClosedFormFirstGuessNeedsNoNewtonStepAlongASmoothWalk) {
     Eigen::Isometry3d& stance = t.sole_pose_world[index(Side::Left)];
     stance.linear() = Eigen::AngleAxisd(0.01 * std::sin(5.0 * time), forward).toRotationMatrix() *
                       Eigen::AngleAxisd(0.01 * std::sin(3.0 * time), left).toRotationMatrix() *
-                      Eigen::AngleAxisd(kJitterRad * jitter(rng), Eigen::Vector3d::UnitX()).toRotationMatrix() *
-                      Eigen::AngleAxisd(kJitterRad * jitter(rng), Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                      Eigen::AngleAxisd(jitter_rad * jitter(rng), Eigen::Vector3d::UnitX()).toRotationMatrix() *
+                      Eigen::AngleAxisd(jitter_rad * jitter(rng), Eigen::Vector3d::UnitY()).toRotationMatrix() *
                       stance.linear();
     const WholeBodyIkResult r = ik.solve(t, base, q);
-    ASSERT_TRUE(r.converged()) << "tick " << k;
-    ASSERT_TRUE(r.flags & kIkClosedForm) << "tick " << k;
+    EXPECT_TRUE(r.converged()) << "tick " << k;
+    EXPECT_TRUE(r.flags & kIkClosedForm) << "tick " << k;
     max_com_error = std::max(max_com_error, measure(ik, t, base, q).com);
     if (k < 10) continue;  // the first ticks learn dc/dp
     ++ticks;
     no_step += r.iterations == 0 ? 1 : 0;
   }
-  const double share = static_cast<double>(no_step) / ticks;
-  std::printf("ticks without a Newton step: %.2f, max COM error %.2g m\n", share, max_com_error);
-  EXPECT_GT(share, 0.7);
   EXPECT_LT(max_com_error, 1e-6);
+  const double share = static_cast<double>(no_step) / ticks;
+  std::printf("jitter %.1g rad: ticks without a Newton step %.2f, max COM error %.2g m\n", jitter_rad,
+              share, max_com_error);
+  return share;
+}
+
+// The closed-form path's first guess predicts the pelvis from the last solve and the
+// targets' moves (COM, sole positions and orientations, pelvis orientation): along a
+// smooth walk most ticks then need no Newton step, i.e. one evaluation of the legs. Each
+// part of the guess matters. Small jitter (0.3 mrad): 0.99 of the ticks; 0.04 without
+// the sole-turn terms, 0.00 without the carried higher-order remainder. Large jitter
+// (2 mrad): 0.94; 0.31 without learning the turn terms along large turns.
+TEST(WholeBodyIk, ClosedFormFirstGuessNeedsNoNewtonStepAlongASmoothWalk) {
+  EXPECT_GT(shareWithoutNewtonStep(3e-4), 0.7);
+  EXPECT_GT(shareWithoutNewtonStep(2e-3), 0.7);
 }
 
 TEST(WholeBodyIk, ClosedFormLegsOnlyWhereTheyApply) {

@@ -318,9 +318,11 @@ class WholeBodyIk {
   // every pair of evaluations, within a tick and from one tick to the next.
   std::array<Eigen::Matrix3d, 2> leg_jac_init_{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
   std::array<Eigen::Matrix3d, 2> leg_jac_{Eigen::Matrix3d::Identity(), Eigen::Matrix3d::Identity()};
-  /// dL/dtheta of each leg (pelvis axes, at half-sitting) for a turn of its sole target
-  /// and for a turn of the pelvis, the feet held.
-  std::array<Eigen::Matrix3d, 2> leg_sole_turn_jac_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  /// dL/dtheta of each leg (pelvis axes) for a turn of its sole target (from half-sitting,
+  /// then learnt along large turns) and for a turn of the pelvis, the feet held.
+  std::array<Eigen::Matrix3d, 2> leg_sole_turn_jac_init_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+  std::array<Eigen::Matrix3d, 2> leg_sole_turn_jac_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};  ///< learnt
+  std::array<Eigen::Vector3d, 2> sole_turn_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};  ///< this tick's, pelvis axes
   std::array<Eigen::Matrix3d, 2> leg_pelvis_turn_jac_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
   std::array<double, 2> leg_mass_{0.0, 0.0};
   double com_matrix_init_det_ = 1.0;  ///< det of pelvisComMatrix() at half-sitting
