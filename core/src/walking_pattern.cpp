@@ -155,7 +155,8 @@ void WalkingPatternGenerator::init(const WalkingPatternConfig& config, const Ini
   horizon_ = static_cast<int>(horizon);
   omega_sq_ = config.gravity_m_s2 / config.com_height_m;
   queue_.assign(static_cast<std::size_t>(config.footstep_capacity), StepEntry{});
-  preview_local_.assign(static_cast<std::size_t>(horizon_ + 1), Eigen::Vector2d::Zero());
+  preview_x_.setZero(2 * (horizon_ + 1));
+  preview_y_.setZero(2 * (horizon_ + 1));
   initialised_ = true;
   if (!reset(stance, start_time_s)) {
     initialised_ = false;
@@ -293,9 +294,7 @@ void WalkingPatternGenerator::refillPreview() {
   const int m = horizon_ + 1;
   int cursor = 0;
   for (int j = 0; j < m; ++j) {
-    const int slot = (preview_head_ + j) % m;
-    preview_local_[static_cast<std::size_t>(slot)] =
-        zmpReference(tickTime(tick_ + j), &cursor) - origin_world_;
+    setPreview((preview_head_ + j) % m, zmpReference(tickTime(tick_ + j), &cursor) - origin_world_);
   }
   preview_cursor_ = cursor;
 }
@@ -330,7 +329,7 @@ void WalkingPatternGenerator::compose(double t) {
   // Eq. (2): the ZMP of the cart-table, p = c - c'' / w^2, from the same state.
   o.zmp_world = Eigen::Vector2d(origin_world_.x() + (state_x_(0) - state_x_(2) / omega_sq_),
                                 origin_world_.y() + (state_y_(0) - state_y_(2) / omega_sq_));
-  o.zmp_preview_world = origin_world_ + preview_local_[static_cast<std::size_t>(preview_head_)];
+  o.zmp_preview_world = origin_world_ + Eigen::Vector2d(preview_x_[preview_head_], preview_y_[preview_head_]);
 
   o.phase = StancePhase::DoubleSupport;
   o.swinging = false;
@@ -390,15 +389,12 @@ const WalkingReference& WalkingPatternGenerator::update() noexcept {
 
   // Preview control law: u_k = -K x_k + sum_j f_j p_ref_{k+j} + f_tail p_ref_{k+N}.
   const int m = horizon_ + 1;
-  Eigen::Vector2d preview_sum = Eigen::Vector2d::Zero();
-  const double* f = gains_.preview.data();
-  int slot = preview_head_ + 1;
-  for (int j = 0; j < horizon_; ++j, ++slot) {
-    if (slot == m) slot = 0;
-    preview_sum += f[j] * preview_local_[static_cast<std::size_t>(slot)];
-  }
+  const Eigen::Map<const Eigen::VectorXd> f(gains_.preview.data(), horizon_);
+  const int first = preview_head_ + 1;  // samples k+1 .. k+N, contiguous from here
   const int last_slot = (preview_head_ + horizon_) % m;
-  preview_sum += gains_.preview_tail * preview_local_[static_cast<std::size_t>(last_slot)];
+  const Eigen::Vector2d preview_sum(
+      f.dot(preview_x_.segment(first, horizon_)) + gains_.preview_tail * preview_x_[last_slot],
+      f.dot(preview_y_.segment(first, horizon_)) + gains_.preview_tail * preview_y_[last_slot]);
   const double u_x = -gains_.feedback.dot(state_x_) + preview_sum.x();
   const double u_y = -gains_.feedback.dot(state_y_) + preview_sum.y();
   state_x_ = gains_.a * state_x_ + gains_.b * u_x;
@@ -408,8 +404,7 @@ const WalkingReference& WalkingPatternGenerator::update() noexcept {
   const int freed = preview_head_;
   preview_head_ = (preview_head_ + 1) % m;
   ++tick_;
-  preview_local_[static_cast<std::size_t>(freed)] =
-      zmpReference(tickTime(tick_ + horizon_), &preview_cursor_) - origin_world_;
+  setPreview(freed, zmpReference(tickTime(tick_ + horizon_), &preview_cursor_) - origin_world_);
   return out_;
 }
 

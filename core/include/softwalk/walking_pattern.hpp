@@ -207,9 +207,16 @@ class WalkingPatternGenerator {
   int count_ = 0;                    ///< entries in the ring
   bool head_landed_ = false;         ///< the oldest entry's SSP has ended
   int next_index_ = 0;               ///< index the next appended step gets
-  /// Ring of N + 1 samples: p_ref at ticks k .. k+N (k = tick_), relative to origin_world_.
-  std::vector<Eigen::Vector2d> preview_local_;
+  /// Ring of N + 1 samples: p_ref at ticks k .. k+N (k = tick_), relative to origin_world_,
+  /// x and y apart and each slot stored twice (at s and s + N + 1) so that the N samples
+  /// after the head are contiguous: the preview sum is then two dot products.
+  Eigen::VectorXd preview_x_, preview_y_;
   int preview_head_ = 0;             ///< slot of p_ref_k
+  void setPreview(int slot, const Eigen::Vector2d& p) {
+    const int m = horizon_ + 1;
+    preview_x_[slot] = preview_x_[slot + m] = p.x();
+    preview_y_[slot] = preview_y_[slot + m] = p.y();
+  }
   int preview_cursor_ = 0;           ///< queue offset of the step holding tick k+N
 
   // State. Positions are relative to origin_world_ (the initial stance midpoint) so that
