@@ -344,6 +344,10 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   Eigen::Isometry3d base_pose_world = Eigen::Isometry3d::Identity();
   base_pose_world.linear() = R_world_base;
   base_pose_world.translation() = p_world_base;
+  if (!base_pose_world.matrix().allFinite()) {
+    out_.kinematics_valid = false;
+    return false;
+  }
   R_world_base_held_ = R_world_base;
   have_orientation_ = true;
   std::array<Eigen::Isometry3d, 2> X_world_sole;
