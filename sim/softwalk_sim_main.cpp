@@ -46,6 +46,7 @@ std::string defaultConfigDir() {
 
 struct Options {
   std::string scenario = defaultConfigDir() + "/scenarios/standing.yaml";
+  std::vector<std::string> overrides;
   unsigned long long seed = 0;
   std::string summary;
   bool quiet = false;
@@ -76,6 +77,12 @@ int main(int argc, char** argv) {
       "error, a fault not detected or not ending in its safe state), 2 usage or configuration error."};
   app.add_option("--scenario", opt.scenario, "Scenario YAML (config/scenarios/*.yaml)")
       ->capture_default_str();
+  app.add_option("--set", opt.overrides,
+                 "KEY=VALUE: change one scenario key before the run, e.g. --set walk.ssp_s=0.7 or "
+                 "--set 'plant.mass_scale=1.1' (KEY a dotted path, list elements as key[i]; VALUE "
+                 "YAML); repeatable; recorded in the log and the summary")
+      ->take_all()
+      ->allow_extra_args(false);
   app.add_option("--seed", opt.seed, "Seed for everything random in the scenario")
       ->capture_default_str();
   app.add_option("--summary", opt.summary, "Write the run summary as JSON to FILE ('-' for stdout)");
@@ -126,7 +133,7 @@ int main(int argc, char** argv) {
 
   softwalk::sim::SimScenario scenario;
   try {
-    scenario = softwalk::sim::loadSimScenario(opt.scenario);
+    scenario = softwalk::sim::loadSimScenario(opt.scenario, opt.overrides);
   } catch (const softwalk::ConfigError& e) {
     return fail(e.what(), kExitUsage);
   }
@@ -143,6 +150,7 @@ int main(int argc, char** argv) {
   }
   run::SimRunOptions ro;
   ro.scenario_path = opt.scenario;
+  ro.overrides = opt.overrides;
   ro.seed = opt.seed;
   ro.hal = opt.hal;
   ro.open_loop = opt.open_loop;

@@ -90,6 +90,51 @@ TEST_F(ConfigFiles, ControllerLoaderAloneRefusesWorldKeys) {
   EXPECT_EQ(errorOf(path), "");  // the simulator reads it
 }
 
+std::string errorWith(const std::string& path, const std::vector<std::string>& overrides) {
+  try {
+    sim::loadSimScenario(path, overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, OverridesChangeNestedKeysListElementsAndCreateMappings) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  const sim::SimScenario base = sim::loadSimScenario(gravel);
+  const sim::SimScenario s = sim::loadSimScenario(
+      gravel, {"walk.ssp_s=0.7", "controller.zmp_com.zmp_lag_s=0.05", "controller.zmp_com.poles[2]=-5",
+               "controller.safety.max_tilt_deg=20", "duration_s=3"});
+  EXPECT_DOUBLE_EQ(s.controller.walk.parameters.ssp_duration_s, 0.7);
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.zmp_com.zmp_lag_s, 0.05);
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.zmp_com.poles[2].real(), -5.0);
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.zmp_com.poles[0].real(), base.controller.stabilizer.zmp_com.poles[0].real());
+  EXPECT_DOUBLE_EQ(s.controller.safety.max_tilt_deg, 20.0);  // a mapping the file lacks
+  EXPECT_DOUBLE_EQ(s.duration_s, 3.0);
+  // Keys not overridden are the file's.
+  EXPECT_DOUBLE_EQ(s.controller.walk.parameters.dsp_duration_s, base.controller.walk.parameters.dsp_duration_s);
+  // A value that is YAML: a whole list.
+  const sim::SimScenario p = sim::loadSimScenario(gravel, {"controller.zmp_com.poles=[-1, -2, -3, -omega]"});
+  EXPECT_DOUBLE_EQ(p.controller.stabilizer.zmp_com.poles[1].real(), -2.0);
+}
+
+TEST(Config, BadOverridesNameTheOverride) {
+  const std::string standing = kConfigDir + "/scenarios/standing.yaml";
+  std::string msg = errorWith(standing, {"duration_s=abc"});
+  EXPECT_TRUE(contains(msg, "(--set duration_s): duration_s: expected a number")) << msg;
+  msg = errorWith(standing, {"controller.zmp_com.zmp_lagg_s=0.1"});
+  EXPECT_TRUE(contains(msg, "(--set controller.zmp_com.zmp_lagg_s)")) << msg;
+  EXPECT_TRUE(contains(msg, "unknown key")) << msg;
+  msg = errorWith(standing, {"no_equals_sign"});
+  EXPECT_TRUE(contains(msg, "expected key.path=value")) << msg;
+  msg = errorWith(standing, {"duration_s=[1"});
+  EXPECT_TRUE(contains(msg, "malformed YAML value")) << msg;
+  msg = errorWith(standing, {"duration_s[0]=1"});
+  EXPECT_TRUE(contains(msg, "not an element of a list")) << msg;
+  msg = errorWith(standing, {"a..b=1"});
+  EXPECT_TRUE(contains(msg, "empty key")) << msg;
+}
+
 TEST_F(ConfigFiles, MissingFileNamesThePath) {
   const std::string msg = errorOf(dir_ + "/nope.yaml");
   EXPECT_TRUE(contains(msg, dir_ + "/nope.yaml")) << msg;

@@ -76,8 +76,10 @@ class ScenarioExtension {
 };
 
 /// Loads and validates a scenario file (ConfigError on anything wrong). `world` reads the
-/// world's keys; nullptr: a file with world keys is refused.
-Scenario loadScenario(const std::string& path, ScenarioExtension* world = nullptr);
+/// world's keys; nullptr: a file with world keys is refused. `overrides` ("key.path=value",
+/// softwalk-sim --set) change the file's tree before it is read (YamlReader::loadFile).
+Scenario loadScenario(const std::string& path, ScenarioExtension* world = nullptr,
+                      const std::vector<std::string>& overrides = {});
 
 
 }  // namespace softwalk

@@ -85,8 +85,9 @@ const char* toString(SoleKind kind) {
   return "unknown";
 }
 
-Scenario loadScenario(const std::string& path, ScenarioExtension* world) {
-  auto root = config::YamlReader::loadFile(path);
+Scenario loadScenario(const std::string& path, ScenarioExtension* world,
+                      const std::vector<std::string>& overrides) {
+  auto root = config::YamlReader::loadFile(path, overrides);
   Scenario s;
   s.path = path;
   s.name = root.getString("name");

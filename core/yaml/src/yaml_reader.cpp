@@ -42,7 +42,94 @@ std::string resolvePath(const std::string& base_dir, const std::string& relative
   return base_dir + "/" + relative;
 }
 
-YamlReader YamlReader::loadFile(const std::string& path) {
+YamlReader YamlReader::loadFile(const std::string& path) { return loadFile(path, {}); }
+
+namespace {
+
+// One step of an override's key path: a mapping key, or a list index (key[i]).
+struct PathStep {
+  std::string key;
+  int index = -1;
+};
+
+std::vector<PathStep> parsePath(const std::string& path, const std::string& what) {
+  std::vector<PathStep> steps;
+  size_t i = 0;
+  while (i < path.size()) {
+    if (path[i] == '[') {
+      const size_t close = path.find(']', i);
+      if (steps.empty() || close == std::string::npos || close == i + 1)
+        throw ConfigError(what + ": expected key.path[index]=value");
+      const std::string digits = path.substr(i + 1, close - i - 1);
+      if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 6)
+        throw ConfigError(what + ": list index \"" + digits + "\" is not a non-negative integer");
+      steps.push_back({"", std::stoi(digits)});
+      i = close + 1;
+      if (i < path.size() && path[i] == '.') ++i;
+      continue;
+    }
+    const size_t end = path.find_first_of(".[", i);
+    const std::string key = path.substr(i, end == std::string::npos ? std::string::npos : end - i);
+    if (key.empty()) throw ConfigError(what + ": empty key in the path");
+    steps.push_back({key, -1});
+    if (end == std::string::npos) break;
+    i = end + (path[end] == '.' ? 1 : 0);
+    if (path[end] == '.' && i == path.size()) throw ConfigError(what + ": empty key in the path");
+  }
+  if (steps.empty()) throw ConfigError(what + ": expected key.path=value");
+  return steps;
+}
+
+void applyOverride(YAML::Node root, const std::string& path, const std::string& value,
+                   const std::string& what) {
+  YAML::Node parsed;
+  try {
+    parsed = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(what + ": malformed YAML value: " + e.msg);
+  }
+  const std::vector<PathStep> steps = parsePath(path, what);
+  // yaml-cpp nodes are handles: walking with reset() keeps a reference into the tree.
+  YAML::Node node = root;
+  for (size_t k = 0; k < steps.size(); ++k) {
+    const PathStep& step = steps[k];
+    const bool last = k + 1 == steps.size();
+    if (step.index >= 0) {
+      if (!node.IsSequence() || step.index >= static_cast<int>(node.size()))
+        throw ConfigError(what + ": [" + std::to_string(step.index) + "] is not an element of a list in the file");
+      if (last) {
+        node[static_cast<size_t>(step.index)] = parsed;
+        return;
+      }
+      YAML::Node next = node[static_cast<size_t>(step.index)];
+      node.reset(next);
+      continue;
+    }
+    if (node.IsDefined() && !node.IsNull() && !node.IsMap())
+      throw ConfigError(what + ": \"" + step.key + "\" is looked up in something that is not a mapping");
+    if (last) {
+      node[step.key] = parsed;
+      return;
+    }
+    if (!node[step.key].IsDefined() || node[step.key].IsNull()) node[step.key] = YAML::Node(YAML::NodeType::Map);
+    YAML::Node next = node[step.key];
+    node.reset(next);
+  }
+}
+
+// The key path as the reader spells it (list indices included): "walk.footsteps[1].x_m".
+std::string canonicalPath(const std::vector<PathStep>& steps) {
+  std::string out;
+  for (const PathStep& s : steps) {
+    if (s.index >= 0) out += "[" + std::to_string(s.index) + "]";
+    else out += (out.empty() ? "" : ".") + s.key;
+  }
+  return out;
+}
+
+}  // namespace
+
+YamlReader YamlReader::loadFile(const std::string& path, const std::vector<std::string>& overrides) {
   if (!fileExists(path)) throw ConfigError(path + ": cannot open file (no such file)");
   YAML::Node root;
   try {
@@ -55,17 +142,39 @@ YamlReader YamlReader::loadFile(const std::string& path) {
   if (!root.IsMap()) {
     throw ConfigError(path + ": expected a YAML mapping at the top level, got " + describe(root));
   }
-  return YamlReader(root, path, "");
+  auto overridden = std::make_shared<std::vector<std::string>>();
+  for (const std::string& o : overrides) {
+    const std::string what = path + " (--set " + o + ")";
+    const size_t eq = o.find('=');
+    if (eq == std::string::npos || eq == 0) throw ConfigError(what + ": expected key.path=value");
+    const std::string key_path = o.substr(0, eq);
+    applyOverride(root, key_path, o.substr(eq + 1), what);
+    overridden->push_back(canonicalPath(parsePath(key_path, what)));
+  }
+  return YamlReader(root, path, "", overridden->empty() ? nullptr : std::move(overridden));
 }
 
-YamlReader::YamlReader(YAML::Node node, std::string file, std::string key_prefix)
-    : node_(std::move(node)), file_(std::move(file)), prefix_(std::move(key_prefix)) {}
+YamlReader::YamlReader(YAML::Node node, std::string file, std::string key_prefix,
+                       std::shared_ptr<const std::vector<std::string>> overridden)
+    : node_(std::move(node)),
+      file_(std::move(file)),
+      prefix_(std::move(key_prefix)),
+      overridden_(std::move(overridden)) {}
 
 std::string YamlReader::keyPath(const std::string& key) const {
   return prefix_.empty() ? key : prefix_ + "." + key;
 }
 
-std::string YamlReader::location(const YAML::Node& node) const {
+std::string YamlReader::location(const YAML::Node& node, const std::string& path) const {
+  if (overridden_) {
+    // A key under an override, or one an override created (an unknown key made by --set).
+    auto under = [](const std::string& inner, const std::string& outer) {
+      return inner.compare(0, outer.size(), outer) == 0 &&
+             (inner.size() == outer.size() || inner[outer.size()] == '.' || inner[outer.size()] == '[');
+    };
+    for (const std::string& o : *overridden_)
+      if (!path.empty() && (under(path, o) || under(o, path))) return file_ + " (--set " + o + ")";
+  }
   const YAML::Mark mark = node.Mark();
   if (mark.line < 0) return file_;
   return file_ + ":" + std::to_string(mark.line + 1);
@@ -74,7 +183,7 @@ std::string YamlReader::location(const YAML::Node& node) const {
 void YamlReader::fail(const std::string& key, const std::string& expected,
                       const std::string& got) const {
   const YAML::Node n = node_.IsMap() ? node_[key] : YAML::Node();
-  const std::string where = (n.IsDefined() ? location(n) : location(node_));
+  const std::string where = n.IsDefined() ? location(n, keyPath(key)) : location(node_, prefix_);
   throw ConfigError(where + ": " + keyPath(key) + ": expected " + expected + ", got " + got);
 }
 
@@ -86,7 +195,7 @@ YAML::Node YamlReader::at(const std::string& key, bool required) {
   used_.insert(key);
   YAML::Node n = node_.IsMap() ? node_[key] : YAML::Node();
   if (required && (!n.IsDefined() || n.IsNull())) {
-    throw ConfigError(location(node_) + ": " + keyPath(key) + ": missing required key");
+    throw ConfigError(location(node_, prefix_) + ": " + keyPath(key) + ": missing required key");
   }
   return n;
 }
@@ -188,9 +297,9 @@ std::vector<YamlReader> YamlReader::getMappingList(const std::string& key) {
     const YAML::Node item = n[i];
     const std::string path = keyPath(key) + "[" + std::to_string(i) + "]";
     if (!item.IsMap()) {
-      throw ConfigError(location(item) + ": " + path + ": expected a mapping, got " + describe(item));
+      throw ConfigError(location(item, path) + ": " + path + ": expected a mapping, got " + describe(item));
     }
-    out.emplace_back(item, file_, path);
+    out.emplace_back(item, file_, path, overridden_);
   }
   return out;
 }
@@ -206,13 +315,13 @@ std::vector<YAML::Node> YamlReader::getList(const std::string& key) {
 YamlReader YamlReader::child(const std::string& key) {
   const YAML::Node n = at(key, true);
   if (!n.IsMap()) fail(key, "a mapping", describe(n));
-  return YamlReader(n, file_, keyPath(key));
+  return YamlReader(n, file_, keyPath(key), overridden_);
 }
 
 YamlReader YamlReader::optionalChild(const std::string& key) {
   if (!has(key)) {
     used_.insert(key);
-    return YamlReader(YAML::Node(YAML::NodeType::Map), file_, keyPath(key));
+    return YamlReader(YAML::Node(YAML::NodeType::Map), file_, keyPath(key), overridden_);
   }
   return child(key);
 }
@@ -231,7 +340,7 @@ void YamlReader::finish() const {
     if (used_.count(key)) continue;
     std::string known;
     for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-    throw ConfigError(location(kv.first) + ": " + keyPath(key) + ": unknown key (expected one of: " +
+    throw ConfigError(location(kv.first, keyPath(key)) + ": " + keyPath(key) + ": unknown key (expected one of: " +
                       known + ")");
   }
 }

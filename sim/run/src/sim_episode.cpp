@@ -55,7 +55,10 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
   if (!opt.log.empty() || !opt.lcm_url.empty()) {
     hal::SimGroundTruth truth;
     sim.groundTruth(truth);
-    const std::string config_text = "# " + opt.scenario_path + "\n" + readTextFile(opt.scenario_path) + "\n# robot\n" +
+    std::string set_text;
+    for (const std::string& o : opt.overrides) set_text += "# --set " + o + "\n";
+    const std::string config_text = "# " + opt.scenario_path + "\n" + readTextFile(opt.scenario_path) + set_text +
+                                    "\n# robot\n" +
                                     readTextFile(scenario.robot_path) +
                                     (opt.open_loop ? "\n# --open-loop\n" : "") + "\n# --hal " + opt.hal +
                                     (fault ? "\n# --fault " + std::to_string(opt.fault) : "") + "\n";
@@ -112,6 +115,7 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
   }
 
   summarizeEpisode(loop, scenario, opt.seed, r, summary);
+  if (!opt.overrides.empty()) summary.setStrings("overrides", opt.overrides);
   ok = fault ? judgeFaultEpisode(loop, *backend, *fault, r, summary) : r.completed;
   if (!r.failure.empty()) summary.set("failure", r.failure);
   if (!opt.quiet) {

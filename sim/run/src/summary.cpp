@@ -46,6 +46,12 @@ void JsonSummary::setRaw(const std::string& key, std::string json) {
 
 void JsonSummary::set(const std::string& key, const std::string& value) { setRaw(key, quote(value)); }
 
+void JsonSummary::setStrings(const std::string& key, const std::vector<std::string>& values) {
+  std::string json = "[";
+  for (size_t i = 0; i < values.size(); ++i) json += (i ? ", " : "") + quote(values[i]);
+  setRaw(key, json + "]");
+}
+
 void JsonSummary::set(const std::string& key, double value) {
   if (!std::isfinite(value)) {
     setRaw(key, "null");  // JSON has no NaN/inf

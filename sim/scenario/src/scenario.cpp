@@ -163,10 +163,10 @@ class WorldKeys final : public ScenarioExtension {
 
 }  // namespace
 
-SimScenario loadSimScenario(const std::string& path) {
+SimScenario loadSimScenario(const std::string& path, const std::vector<std::string>& overrides) {
   SimScenario s;
   WorldKeys world(s);
-  static_cast<Scenario&>(s) = loadScenario(path, &world);
+  static_cast<Scenario&>(s) = loadScenario(path, &world, overrides);
   return s;
 }
 

@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <memory>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -31,8 +32,14 @@ class YamlReader {
   /// Parses a file; a missing file or malformed YAML is a ConfigError. The top level must
   /// be a mapping.
   static YamlReader loadFile(const std::string& path);
+  /// The same, then each override "key.path=value" applied to the tree before any read:
+  /// the path names nested mapping keys (a missing one is created) and list elements as
+  /// key[i]; the value is YAML ("0.2", "[1, 0, 0]", "{at_s: 2}"). Errors in an overridden
+  /// value name the override instead of a line of the file.
+  static YamlReader loadFile(const std::string& path, const std::vector<std::string>& overrides);
 
-  YamlReader(YAML::Node node, std::string file, std::string key_prefix);
+  YamlReader(YAML::Node node, std::string file, std::string key_prefix,
+             std::shared_ptr<const std::vector<std::string>> overridden = nullptr);
 
   bool has(const std::string& key) const;
 
@@ -67,12 +74,14 @@ class YamlReader {
 
  private:
   YAML::Node at(const std::string& key, bool required);
-  std::string location(const YAML::Node& node) const;
+  /// file:line of a node; "file (--set p)" when the key path lies under an override.
+  std::string location(const YAML::Node& node, const std::string& path) const;
 
   YAML::Node node_;
   std::string file_;
   std::string prefix_;
   mutable std::set<std::string> used_;
+  std::shared_ptr<const std::vector<std::string>> overridden_;  // the overrides' key paths
 };
 
 /// The directory part of a path ("" -> ".").

@@ -6,11 +6,13 @@
 #include "softwalk/run/sim_backends.hpp"
 
 #include <string>
+#include <vector>
 
 namespace softwalk::run {
 
 struct SimRunOptions {
   std::string scenario_path;  ///< the file the scenario came from (recorded in the log)
+  std::vector<std::string> overrides;  ///< --set key=value applied to it (log and summary)
   uint64_t seed = 0;
   std::string hal = "mujoco";  ///< mujoco | can | lcm (sim_backends.hpp)
   bool open_loop = false;      ///< the paper's baseline: stabilizer off

@@ -19,6 +19,9 @@ class JsonSummary {
   /// A nested object of numbers, e.g. "sole_model": {"vertical_N_per_m": 3.1e5, ...}.
   void setObject(const std::string& key, const std::vector<std::pair<std::string, double>>& fields);
 
+  /// A list of strings, e.g. "overrides": ["walk.ssp_s=0.7"].
+  void setStrings(const std::string& key, const std::vector<std::string>& values);
+
   /// A nested JSON value written as is (e.g. a list of other summaries' toString()).
   void setJson(const std::string& key, const std::string& json) { setRaw(key, json); }
 

@@ -66,6 +66,6 @@ struct SimScenario : Scenario {
 };
 
 /// Loads and validates a scenario file with its world. Throws ConfigError.
-SimScenario loadSimScenario(const std::string& path);
+SimScenario loadSimScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
 }  // namespace softwalk::sim
