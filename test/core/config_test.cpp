@@ -135,6 +135,56 @@ TEST(Config, BadOverridesNameTheOverride) {
   EXPECT_TRUE(contains(msg, "empty key")) << msg;
 }
 
+TEST(Config, PushesAndPlantKeysLoad) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  const sim::SimScenario s = sim::loadSimScenario(
+      gravel, {"disturbances.pushes=[{at_s: 2.5, impulse_Ns: [1, 2, 3]}, "
+               "{at: {step: 2, phase: dsp, fraction: 0.25}, body: l_ankle, impulse_Ns: [0, -10, 0], duration_s: 0.2}]",
+               "plant={mass_scale: 1.1, link_mass_scale: {torso: 1.5}, com_offset_m: {torso: [0.03, -0.02, 0]}, "
+               "sole_stiffness_scale: 0.5, servo_stiffness_scale: 0.5, servo_damping_scale: 2, friction_scale: 0.7}"});
+  ASSERT_EQ(s.pushes.size(), 2u);
+  EXPECT_EQ(s.pushes[0].trigger, sim::PushTrigger::Time);
+  EXPECT_DOUBLE_EQ(s.pushes[0].at_s, 2.5);
+  EXPECT_DOUBLE_EQ(s.pushes[0].impulse_Ns[2], 3.0);
+  EXPECT_DOUBLE_EQ(s.pushes[0].duration_s, 0.1);  // the default
+  EXPECT_TRUE(s.pushes[0].body.empty());           // the torso frame
+  EXPECT_EQ(s.pushes[1].trigger, sim::PushTrigger::DoubleSupport);
+  EXPECT_EQ(s.pushes[1].step, 2);
+  EXPECT_DOUBLE_EQ(s.pushes[1].fraction, 0.25);
+  EXPECT_EQ(s.pushes[1].body, "l_ankle");
+  const sim::PlantOptions& p = s.world.plant;
+  EXPECT_TRUE(p.perturbed());
+  EXPECT_DOUBLE_EQ(p.mass_scale, 1.1);
+  ASSERT_EQ(p.link_mass_scale.size(), 1u);
+  EXPECT_EQ(p.link_mass_scale[0].first, "torso");
+  ASSERT_EQ(p.com_offset_m.size(), 1u);
+  EXPECT_DOUBLE_EQ(p.com_offset_m[0].second[1], -0.02);
+  EXPECT_DOUBLE_EQ(p.friction_scale, 0.7);
+  // The controller still reads the description's sole material.
+  EXPECT_DOUBLE_EQ(s.controller.stabilizer.admittance.elastic.young_modulus_Pa, s.soles.young_modulus_Pa);
+  EXPECT_FALSE(sim::loadSimScenario(gravel).world.plant.perturbed());
+}
+
+TEST(Config, BadPushesAndPlantKeysAreNamed) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  std::string msg = errorWith(gravel, {"disturbances.pushes=[{at_s: 1, at: {step: 1}, impulse_Ns: [1, 0, 0]}]"});
+  EXPECT_TRUE(contains(msg, "disturbances.pushes[0].at_s: expected either at_s or at")) << msg;
+  msg = errorWith(gravel, {"disturbances.pushes=[{impulse_Ns: [1, 0, 0]}]"});
+  EXPECT_TRUE(contains(msg, "got neither")) << msg;
+  msg = errorWith(gravel, {"disturbances.pushes=[{at: {step: 1, phase: flight}, impulse_Ns: [1, 0, 0]}]"});
+  EXPECT_TRUE(contains(msg, "disturbances.pushes[0].at.phase")) << msg;
+  msg = errorWith(gravel, {"disturbances.pushes=[{at_s: 1, impulse_Ns: [1, 0]}]"});
+  EXPECT_TRUE(contains(msg, "impulse_Ns: expected a list of 3 numbers")) << msg;
+  msg = errorWith(kConfigDir + "/scenarios/standing.yaml", {"disturbances.pushes=[{at: {step: 0}, impulse_Ns: [1, 0, 0]}]"});
+  EXPECT_TRUE(contains(msg, "a standing task")) << msg;
+  msg = errorWith(gravel, {"plant.mass_scale=0"});
+  EXPECT_TRUE(contains(msg, "plant.mass_scale: expected a number in [0.1, 10]")) << msg;
+  msg = errorWith(gravel, {"plant.com_offset_m={torso: [0.1, x, 0]}"});
+  EXPECT_TRUE(contains(msg, "plant.com_offset_m.torso")) << msg;
+  msg = errorWith(gravel, {"plant.masss_scale=1"});
+  EXPECT_TRUE(contains(msg, "unknown key")) << msg;
+}
+
 TEST_F(ConfigFiles, MissingFileNamesThePath) {
   const std::string msg = errorOf(dir_ + "/nope.yaml");
   EXPECT_TRUE(contains(msg, dir_ + "/nope.yaml")) << msg;

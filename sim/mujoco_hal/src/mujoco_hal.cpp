@@ -710,6 +710,10 @@ void MujocoHal::groundTruth(SimGroundTruth& out) const {
   const mjtNum* sd = data_->sensordata;
   out.com_pos_world = Eigen::Vector3d(sd[com_pos_adr_], sd[com_pos_adr_ + 1], sd[com_pos_adr_ + 2]);
   out.com_vel_world = Eigen::Vector3d(sd[com_vel_adr_], sd[com_vel_adr_ + 1], sd[com_vel_adr_ + 2]);
+  out.external_force_world.setZero();
+  for (int b = 1; b < model_->nbody; ++b)
+    out.external_force_world += Eigen::Vector3d(data_->xfrc_applied[6 * b], data_->xfrc_applied[6 * b + 1],
+                                                data_->xfrc_applied[6 * b + 2]);
   for (size_t k = 0; k < 2; ++k) {
     const mjtNum* sp = data_->site_xpos + 3 * sole_site_[k];
     const mjtNum* sm = data_->site_xmat + 9 * sole_site_[k];

@@ -88,6 +88,7 @@ bool runEpisode(ControlLoop& loop, const sim::SimScenario& scenario, const Episo
 
   const auto wall_start = std::chrono::steady_clock::now();
   for (long long k = 0; k < r.num_ticks; ++k) {
+    if (opt.before_tick) opt.before_tick();
     const TickResult t = loop.tick();
     if (t.read != HalStatus::Ok) {
       r.hal_failed = true;

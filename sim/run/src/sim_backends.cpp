@@ -46,6 +46,33 @@ class SimBase : public SimBackend {
                                        {"pitch_Nm_per_rad", sole.pitch_Nm_per_rad},
                                        {"thickness_m", scenario_.soles.thickness_m}});
     }
+    // How the simulated robot differs from the controller's description (scenario plant:).
+    const sim::PlantOptions& plant = scenario_.world.plant;
+    if (plant.perturbed()) {
+      const sim::WorldModel& w = sim_.world();
+      std::string json = "{\"mass_scale\": " + jsonNumber(plant.mass_scale) +
+                         ", \"total_mass_kg\": " + jsonNumber(w.total_mass_kg);
+      if (!plant.link_mass_scale.empty()) {
+        json += ", \"link_mass_scale\": {";
+        for (size_t i = 0; i < plant.link_mass_scale.size(); ++i)
+          json += std::string(i ? ", " : "") + jsonString(plant.link_mass_scale[i].first) + ": " + jsonNumber(plant.link_mass_scale[i].second);
+        json += "}";
+      }
+      if (!plant.com_offset_m.empty()) {
+        json += ", \"com_offset_m\": {";
+        for (size_t i = 0; i < plant.com_offset_m.size(); ++i) {
+          const auto& o = plant.com_offset_m[i].second;
+          json += std::string(i ? ", " : "") + jsonString(plant.com_offset_m[i].first) + ": [" +
+                  jsonNumber(o[0]) + ", " + jsonNumber(o[1]) + ", " + jsonNumber(o[2]) + "]";
+        }
+        json += "}";
+      }
+      json += ", \"sole_stiffness_scale\": " + jsonNumber(plant.sole_stiffness_scale) +
+              ", \"servo_stiffness_scale\": " + jsonNumber(plant.servo_stiffness_scale) +
+              ", \"servo_damping_scale\": " + jsonNumber(plant.servo_damping_scale) +
+              ", \"friction_scale\": " + jsonNumber(plant.friction_scale) + "}";
+      summary.setJson("plant", json);
+    }
     // What the physics cost: per physics step, the contacts, constraint rows and solver
     // iterations (deterministic), and the wall time (physics_wall_time_s, not).
     const hal::MujocoHal::PhysicsStats& p = sim_.physicsStats();

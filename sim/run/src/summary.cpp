@@ -8,9 +8,14 @@
 
 namespace softwalk::run {
 
-namespace {
+std::string jsonNumber(double value) {
+  if (!std::isfinite(value)) return "null";  // JSON has no NaN/inf
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.10g", value);
+  return buf;
+}
 
-std::string quote(const std::string& s) {
+std::string jsonString(const std::string& s) {
   std::string out = "\"";
   for (const char c : s) {
     switch (c) {
@@ -32,8 +37,6 @@ std::string quote(const std::string& s) {
   return out + "\"";
 }
 
-}  // namespace
-
 void JsonSummary::setRaw(const std::string& key, std::string json) {
   for (auto& [k, v] : entries_) {
     if (k == key) {
@@ -44,32 +47,21 @@ void JsonSummary::setRaw(const std::string& key, std::string json) {
   entries_.emplace_back(key, std::move(json));
 }
 
-void JsonSummary::set(const std::string& key, const std::string& value) { setRaw(key, quote(value)); }
+void JsonSummary::set(const std::string& key, const std::string& value) { setRaw(key, jsonString(value)); }
 
 void JsonSummary::setStrings(const std::string& key, const std::vector<std::string>& values) {
   std::string json = "[";
-  for (size_t i = 0; i < values.size(); ++i) json += (i ? ", " : "") + quote(values[i]);
+  for (size_t i = 0; i < values.size(); ++i) json += (i ? ", " : "") + jsonString(values[i]);
   setRaw(key, json + "]");
 }
 
-void JsonSummary::set(const std::string& key, double value) {
-  if (!std::isfinite(value)) {
-    setRaw(key, "null");  // JSON has no NaN/inf
-    return;
-  }
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.10g", value);
-  setRaw(key, buf);
-}
+void JsonSummary::set(const std::string& key, double value) { setRaw(key, jsonNumber(value)); }
 
 void JsonSummary::setObject(const std::string& key,
                             const std::vector<std::pair<std::string, double>>& fields) {
   std::string json = "{";
-  for (size_t i = 0; i < fields.size(); ++i) {
-    char buf[64];
-    std::snprintf(buf, sizeof(buf), "%.10g", fields[i].second);
-    json += (i ? ", " : "") + quote(fields[i].first) + ": " + (std::isfinite(fields[i].second) ? buf : "null");
-  }
+  for (size_t i = 0; i < fields.size(); ++i)
+    json += (i ? ", " : "") + jsonString(fields[i].first) + ": " + jsonNumber(fields[i].second);
   setRaw(key, json + "}");
 }
 
@@ -81,7 +73,7 @@ std::string JsonSummary::toString() const {
   std::ostringstream s;
   s << "{\n";
   for (size_t i = 0; i < entries_.size(); ++i) {
-    s << "  " << quote(entries_[i].first) << ": " << entries_[i].second
+    s << "  " << jsonString(entries_[i].first) << ": " << entries_[i].second
       << (i + 1 < entries_.size() ? ",\n" : "\n");
   }
   s << "}\n";

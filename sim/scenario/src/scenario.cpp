@@ -3,6 +3,7 @@
 #include "softwalk/sim/scenario.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace softwalk::sim {
 
@@ -66,6 +67,8 @@ class WorldKeys final : public ScenarioExtension {
     readTerrain(root.optionalChild("terrain"));
     readNoise(root.optionalChild("sensor_noise"));
     readCan(root.optionalChild("can"), so_far);
+    readPlant(root.optionalChild("plant"));
+    readDisturbances(root.optionalChild("disturbances"), so_far);
     auto fall = root.optionalChild("fall_detection");
     s_.fall.max_tilt_deg = fall.getDouble("max_tilt_deg", 30.0, 1.0, 90.0);
     s_.fall.min_com_height_m = fall.getDouble("min_com_height_m", 0.45, 0.0, 5.0);
@@ -73,6 +76,71 @@ class WorldKeys final : public ScenarioExtension {
   }
 
  private:
+  static std::array<double, 3> readVector3(config::YamlReader& r, const std::string& key, double limit) {
+    const std::vector<YAML::Node> nodes = r.getList(key);
+    std::array<double, 3> v{};
+    const std::string expected = "a list of 3 numbers in [" + std::to_string(-limit) + ", " + std::to_string(limit) + "]";
+    if (nodes.size() != 3) r.fail(key, expected, std::to_string(nodes.size()) + " elements");
+    for (size_t i = 0; i < 3; ++i) {
+      double x = std::numeric_limits<double>::quiet_NaN();
+      if (nodes[i].IsScalar()) {
+        try {
+          x = nodes[i].as<double>();
+        } catch (const YAML::Exception&) {
+        }
+      }
+      if (!(std::abs(x) <= limit))
+        r.fail(key, expected, nodes[i].IsScalar() ? "\"" + nodes[i].Scalar() + "\"" : "a non-number");
+      v[i] = x;
+    }
+    return v;
+  }
+
+  void readPlant(config::YamlReader plant) {
+    PlantOptions& p = s_.world.plant;
+    p.mass_scale = plant.getDouble("mass_scale", 1.0, 0.1, 10.0);
+    auto links = plant.optionalChild("link_mass_scale");
+    for (const std::string& link : links.keys())
+      p.link_mass_scale.emplace_back(link, links.getDouble(link, 0.0, 100.0));
+    links.finish();
+    auto com = plant.optionalChild("com_offset_m");
+    for (const std::string& link : com.keys()) p.com_offset_m.emplace_back(link, readVector3(com, link, 1.0));
+    com.finish();
+    p.sole_stiffness_scale = plant.getDouble("sole_stiffness_scale", 1.0, 0.01, 100.0);
+    p.servo_stiffness_scale = plant.getDouble("servo_stiffness_scale", 1.0, 0.01, 100.0);
+    p.servo_damping_scale = plant.getDouble("servo_damping_scale", 1.0, 0.0, 100.0);
+    p.friction_scale = plant.getDouble("friction_scale", 1.0, 0.01, 10.0);
+    plant.finish();
+  }
+
+  void readDisturbances(config::YamlReader disturbances, const Scenario& so_far) {
+    if (disturbances.has("pushes")) {
+      for (auto& r : disturbances.getMappingList("pushes")) {
+        PushConfig push;
+        const bool timed = r.has("at_s");
+        if (timed == r.has("at")) r.fail("at_s", "either at_s or at: {step, phase, fraction}", timed ? "both" : "neither");
+        if (timed) {
+          push.at_s = r.getDouble("at_s", 0.0, 3600.0);
+        } else {
+          auto at = r.child("at");
+          push.step = at.getInt("step", 0, 0, 1000);
+          push.trigger = at.getChoice("phase", {"ssp", "dsp"}, "ssp") == "dsp" ? PushTrigger::DoubleSupport
+                                                                             : PushTrigger::SingleSupport;
+          push.fraction = at.getDouble("fraction", 0.5, 0.0, 0.999);
+          at.finish();
+          if (!so_far.controller.walk.enabled)
+            r.fail("at", "at_s (a scenario with task.kind walk for at: {step, phase})", "a standing task");
+        }
+        push.body = r.getString("body", "");
+        push.impulse_Ns = readVector3(r, "impulse_Ns", 1000.0);
+        push.duration_s = r.getDouble("duration_s", 0.1, 1e-4, 10.0);
+        r.finish();
+        s_.pushes.push_back(push);
+      }
+    }
+    disturbances.finish();
+  }
+
   void readTerrain(config::YamlReader terrain) {
     WorldOptions& w = s_.world;
     const std::string kind = terrain.getChoice("kind", {"flat", "plank", "gravel", "plank_to_gravel"}, "flat");

@@ -233,6 +233,7 @@ void columns(Row& r, int64_t ts, const softwalk_lcm::sim_truth_t& m, const std::
   r.sides("sole_mean_compression", "m", m.sole_mean_compression_m);
   r.sides("sole_max_compression", "m", m.sole_max_compression_m);
   r.sides("pads_in_contact", "-", m.pads_in_contact);
+  r.vec("external_force_world", "N", m.external_force_world);
 }
 
 void columns(Row& r, int64_t ts, const softwalk_lcm::can_status_t& m, const std::vector<std::string>& joints) {

@@ -53,6 +53,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -483,6 +484,8 @@ class RobotWriter {
     ActuatedJoint a;
     a.name = j.name;
     a.servo = desc_.servoFor(j.name);
+    a.servo.kp_Nm_per_rad *= options_.plant.servo_stiffness_scale;
+    a.servo.kd_Nms_per_rad *= options_.plant.servo_damping_scale;
     if (!(a.servo.kp_Nm_per_rad > 0.0))
       throw std::invalid_argument("robot description: servo kp of joint \"" + j.name +
                                   "\" must be > 0 (position servo)");
@@ -533,6 +536,45 @@ class RobotWriter {
   int limited_joints_ = 0;
   std::array<std::vector<SolePad>, 2> pads_;
 };
+
+/// PlantOptions on the parsed URDF: masses, inertias and centres of mass of the simulated
+/// robot only (the controller parses its own copy of the file).
+void applyPlantToLinks(urdf::ModelInterface& model, const PlantOptions& plant, const std::string& urdf_name) {
+  auto link_named = [&](const std::string& name, const char* key) {
+    const auto it = model.links_.find(name);
+    if (it == model.links_.end() || !it->second)
+      throw std::invalid_argument("plant." + std::string(key) + ": no link named \"" + name + "\" in " + urdf_name);
+    if (!it->second->inertial)
+      throw std::invalid_argument("plant." + std::string(key) + ": link \"" + name + "\" of " + urdf_name +
+                                  " has no <inertial>");
+    return it->second;
+  };
+  std::map<std::string, double> scale;
+  for (const auto& [name, f] : plant.link_mass_scale) {
+    link_named(name, "link_mass_scale");
+    scale[name] = f;
+  }
+  for (const auto& [name, offset] : plant.com_offset_m) {
+    // The inertial origin is in the link frame: the offset is added there.
+    auto& origin = link_named(name, "com_offset_m")->inertial->origin.position;
+    origin.x += offset[0];
+    origin.y += offset[1];
+    origin.z += offset[2];
+  }
+  for (auto& [name, link] : model.links_) {
+    if (!link || !link->inertial) continue;
+    const auto it = scale.find(name);
+    const double f = plant.mass_scale * (it == scale.end() ? 1.0 : it->second);
+    urdf::Inertial& in = *link->inertial;
+    in.mass *= f;
+    in.ixx *= f;
+    in.iyy *= f;
+    in.izz *= f;
+    in.ixy *= f;
+    in.ixz *= f;
+    in.iyz *= f;
+  }
+}
 
 void validateOptions(const WorldOptions& o) {
   if (!(o.timestep_s > 0.0 && o.timestep_s <= 0.01))
@@ -620,13 +662,21 @@ void checkEulerStability(const WorldModel& world, const mjModel* model) {
 }  // namespace
 
 WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::string& urdf_name,
-                                    const RobotDescription& desc, const WorldOptions& options) {
-  validateOptions(options);
-  validateTerrain(options);
-  if (!(desc.sole.friction > 0.0))
+                                    const RobotDescription& description, const WorldOptions& world_options) {
+  validateOptions(world_options);
+  validateTerrain(world_options);
+  if (!(description.sole.friction > 0.0))
     throw std::invalid_argument("robot description: sole.friction must be > 0");
   const auto model = urdf::parseURDF(urdf_xml);
   if (!model) throw std::invalid_argument(urdf_name + ": not a valid URDF (urdfdom rejected it)");
+  // The plant's departures from the description (PlantOptions): the model's links here, the
+  // sole material and friction in these copies, the servo gains in writeJoint().
+  const PlantOptions& plant = world_options.plant;
+  applyPlantToLinks(*model, plant, urdf_name);
+  RobotDescription desc = description;
+  desc.sole.friction *= plant.friction_scale;
+  WorldOptions options = world_options;
+  options.soft_sole.young_modulus_Pa *= plant.sole_stiffness_scale;
 
   // MuJoCo requires solref time constants of at least two steps to stay stable.
   const double timeconst = std::max(options.rigid_contact_timeconst_s, 2.0 * options.timestep_s);

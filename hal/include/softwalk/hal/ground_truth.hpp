@@ -30,6 +30,9 @@ struct SimGroundTruth {
   std::array<double, 2> sole_mean_compression_m{{0.0, 0.0}};
   std::array<double, 2> sole_max_compression_m{{0.0, 0.0}};
   std::array<int, 2> pads_in_contact{{0, 0}};
+  /// Sum of the external forces the simulator applies to the robot's bodies (pushes), world
+  /// frame [N]; zero when none.
+  Eigen::Vector3d external_force_world = Eigen::Vector3d::Zero();
 };
 
 /// Something that can tell the truth about the robot: a simulator. Real-time safe.

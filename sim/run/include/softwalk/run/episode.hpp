@@ -41,6 +41,8 @@ struct EpisodeOptions {
   sim::FallDetectionConfig fall;
   sim::TelemetryLog* log = nullptr;           ///< every tick, when open
   sim::TelemetryPublisher* live = nullptr;    ///< every tick, when running
+  /// Before each tick (the simulator's disturbances: PushSchedule).
+  std::function<void()> before_tick;
   /// After each tick's bookkeeping, before the truth is logged (a renderer's frame). False
   /// ends the episode with `error`.
   std::function<bool(RunError& error)> after_tick;

@@ -8,6 +8,11 @@
 
 namespace softwalk::run {
 
+/// A number as JSON (%.10g; NaN and infinities as null, which JSON lacks).
+std::string jsonNumber(double value);
+/// A string as JSON, quoted and escaped.
+std::string jsonString(const std::string& s);
+
 class JsonSummary {
  public:
   void set(const std::string& key, const std::string& value);

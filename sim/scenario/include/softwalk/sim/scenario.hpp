@@ -46,6 +46,26 @@ struct CanLinkNoiseConfig {
   double corrupt_probability = 0.0;
 };
 
+/// When a push starts: at a time, or at a point of the walk.
+enum class PushTrigger {
+  Time,        ///< at_s of simulated time
+  SingleSupport,  ///< at `fraction` of step `step`'s swing (the WPG's swing progress)
+  DoubleSupport,  ///< at `fraction` of the double support before step `step`'s swing
+};
+
+/// One push (scenario key `disturbances.pushes[i]`): a constant force on a body of the
+/// simulated robot, at the body's centre of mass, world axes, for `duration_s`, with the
+/// given impulse. Applied by the simulator only: no sensor or controller input sees it.
+struct PushConfig {
+  PushTrigger trigger = PushTrigger::Time;
+  double at_s = 0.0;        ///< Time: simulated time it starts [s]
+  int step = 0;             ///< walk triggers: 0-based footstep (the telemetry's step_index)
+  double fraction = 0.5;    ///< walk triggers: of the phase's duration, in [0, 1)
+  std::string body;         ///< URDF link; empty: the robot's torso frame
+  std::array<double, 3> impulse_Ns{{0.0, 0.0, 0.0}};  ///< world axes [N s]
+  double duration_s = 0.1;  ///< force = impulse / duration (rounded to whole control ticks)
+};
+
 /// The simulated CAN buses (softwalk-sim --hal can).
 struct CanSimConfig {
   std::string bus_map_path;  ///< resolved; default: can_bus.yaml beside the robot YAML
@@ -63,6 +83,7 @@ struct SimScenario : Scenario {
   SensorNoiseOptions sensor_noise;  ///< seeded per run from --seed
   CanSimConfig can;
   FallDetectionConfig fall;
+  std::vector<PushConfig> pushes;  ///< disturbances.pushes, in file order
 };
 
 /// Loads and validates a scenario file with its world. Throws ConfigError.

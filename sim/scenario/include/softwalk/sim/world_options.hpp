@@ -4,8 +4,12 @@
 // model. Target softwalk_sim_scenario: no MuJoCo here.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace softwalk::sim {
 
@@ -143,6 +147,25 @@ enum class ServoDamping {
 };
 const char* toString(ServoDamping damping);
 
+/// How the simulated robot differs from the robot description the controller loads
+/// (scenario key `plant:`). Only the simulator is built from these; the controller keeps
+/// the unmodified description. All neutral (1, none) by default.
+struct PlantOptions {
+  double mass_scale = 1.0;  ///< every link's mass and inertia tensor
+  /// Per-link factors on top of mass_scale, by URDF link name (mass and inertia).
+  std::vector<std::pair<std::string, double>> link_mass_scale;
+  /// Shifts of a link's centre of mass in its link frame [m], by URDF link name.
+  std::vector<std::pair<std::string, std::array<double, 3>>> com_offset_m;
+  double sole_stiffness_scale = 1.0;  ///< the soft pads' springs and dampers (Young's modulus)
+  double servo_stiffness_scale = 1.0;  ///< every servo's kp
+  double servo_damping_scale = 1.0;    ///< every servo's kd
+  double friction_scale = 1.0;         ///< the sole-ground friction coefficient
+  bool perturbed() const {
+    return mass_scale != 1.0 || !link_mass_scale.empty() || !com_offset_m.empty() || sole_stiffness_scale != 1.0 ||
+           servo_stiffness_scale != 1.0 || servo_damping_scale != 1.0 || friction_scale != 1.0;
+  }
+};
+
 struct WorldOptions {
   double timestep_s = 0.001;  ///< physics step [s]
   Integrator integrator = Integrator::Euler;
@@ -162,6 +185,7 @@ struct WorldOptions {
   int solver_iterations = 50;
   /// Newton's convergence tolerance (MuJoCo's relative cost improvement / gradient).
   double solver_tolerance = 1e-10;
+  PlantOptions plant;  ///< the simulated robot's departures from its description
 };
 
 /// Optional sensor imperfections of the simulated robot, all off (zero) by default. White

@@ -399,6 +399,7 @@ inline void fillTruth(softwalk_lcm::sim_truth_t& m, const TelemetrySnapshot& s) 
     m.sole_max_compression_m[i] = truth.sole_max_compression_m[si];
     m.pads_in_contact[i] = truth.pads_in_contact[si];
   }
+  copy3(m.external_force_world, truth.external_force_world);
 }
 
 }  // namespace telemetry_detail
