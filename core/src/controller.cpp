@@ -136,6 +136,8 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
   if (!(config.control_period_s > 0.0)) {
     throw std::invalid_argument("controller: control_period_s must be positive");
   }
+  if (!(config.start_blend_s >= 0.0) || !std::isfinite(config.start_blend_s))
+    throw std::invalid_argument("controller: start_blend_s must be finite and >= 0");
   for (const auto& leg : robot.leg_joints) {
     for (const auto& name : leg) {
       if (model.jointIndex(name) < 0) {
@@ -208,7 +210,9 @@ void Controller::enterStanding() noexcept {
     const Eigen::Isometry3d& X = est[s].sole_pose_world;
     stance.feet[static_cast<size_t>(index(s))] = {X.translation(), yawOf(X.linear())};
   }
-  wpg_.reset(stance, time_s_);
+  const bool from_measured = config_.start_blend_s > 0.0 && est.has_estimate && est.com_pos_world.allFinite();
+  if (!from_measured || !wpg_.resetFrom(stance, time_s_, est.com_pos_world.head<2>(), config_.start_blend_s))
+    wpg_.reset(stance, time_s_);
   stabilizer_.reset();
   ik_base_world_ = est.base_pose_world;
   state_ = ControllerState::Standing;
@@ -358,7 +362,8 @@ void Controller::runBalancing() noexcept {
       phase_time_s_ = 0.0;
     }
   } else if (config_.walk.enabled && next_step_ == 0 && walk_plan_local_.steps.size() > 0 &&
-             telemetry_.steps_completed == 0 && phase_time_s_ >= config_.walk.stand_before_s) {
+             telemetry_.steps_completed == 0 &&
+             phase_time_s_ >= std::max(config_.walk.stand_before_s, config_.start_blend_s)) {
     startWalking();
   }
 }

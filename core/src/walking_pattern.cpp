@@ -182,15 +182,26 @@ double WalkingPatternGenerator::blend(double s) const {
 }
 
 bool WalkingPatternGenerator::reset(const InitialStance& stance, double start_time_s) noexcept {
+  if (!initialised_ || !finitePose(stance.feet[0]) || !finitePose(stance.feet[1])) return false;
+  return resetFrom(stance, start_time_s, stance.midpointWorld().head<2>(), 0.0);
+}
+
+bool WalkingPatternGenerator::resetFrom(const InitialStance& stance, double start_time_s,
+                                        const Eigen::Vector2d& com_world, double blend_s) noexcept {
   if (!initialised_) return false;
-  if (!finitePose(stance.feet[0]) || !finitePose(stance.feet[1]) || !std::isfinite(start_time_s))
+  if (!finitePose(stance.feet[0]) || !finitePose(stance.feet[1]) || !std::isfinite(start_time_s) ||
+      !com_world.allFinite() || !std::isfinite(blend_s) || blend_s < 0.0)
     return false;
   const Eigen::Vector3d mid = stance.midpointWorld();
   origin_world_ = mid.head<2>();
   com_z_world_ = mid.z() + config_.com_height_m;
   initial_rest_world_ = origin_world_;
-  state_x_.setZero();  // at rest above the origin, i.e. the middle of the feet
-  state_y_.setZero();
+  // At rest where the COM is (relative to the origin, the middle of the feet); without a
+  // blend the reference ZMP is the middle from the start.
+  start_offset_ = blend_s > 0.0 ? Eigen::Vector2d(com_world - origin_world_) : Eigen::Vector2d::Zero();
+  start_blend_s_ = blend_s;
+  state_x_ << com_world.x() - origin_world_.x(), 0.0, 0.0;
+  state_y_ << com_world.y() - origin_world_.y(), 0.0, 0.0;
   tick_ = 0;
   start_time_s_ = start_time_s;
   head_ = 0;
@@ -272,6 +283,17 @@ int WalkingPatternGenerator::appendFootsteps(const std::vector<Footstep>& steps)
 }
 
 Eigen::Vector2d WalkingPatternGenerator::zmpReference(double t, int* cursor) const {
+  // resetFrom()'s start: from the measured COM to the middle, minimum jerk (zero speed and
+  // acceleration at both ends), before the steps' references.
+  if (start_blend_s_ > 0.0 && t < start_time_s_ + start_blend_s_) {
+    const double s = std::clamp((t - start_time_s_) / start_blend_s_, 0.0, 1.0);
+    const double left = 1.0 - s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+    return zmpReferenceOfSteps(t, cursor) + left * start_offset_;
+  }
+  return zmpReferenceOfSteps(t, cursor);
+}
+
+Eigen::Vector2d WalkingPatternGenerator::zmpReferenceOfSteps(double t, int* cursor) const {
   if (count_ == 0) return initial_rest_world_;
   int i = std::clamp(*cursor, 0, count_ - 1);
   while (i + 1 < count_ && t >= entry(i + 1).dsp_start_s) ++i;

@@ -75,6 +75,11 @@ struct ControllerConfig {
   /// Time to move from the start posture to half-sitting [s]; 0 jumps (only sensible
   /// when the robot already is in half-sitting).
   double posture_transition_s = 1.0;
+  /// Standing starts from the measured COM (WalkingPatternGenerator::resetFrom): the COM
+  /// reference where the robot's is, the ZMP reference moving from there to the middle of
+  /// the feet over this long (minimum jerk); the walk starts after it. 0: the references
+  /// start at rest above the middle of the feet, a jump by the COM's offset [s].
+  double start_blend_s = 1.0;
   bool stabilizer_enabled = true;  ///< false: open loop (paper's baseline)
   StabilizerConfig stabilizer;
   WalkingPatternConfig wpg;

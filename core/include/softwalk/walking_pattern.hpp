@@ -134,6 +134,14 @@ class WalkingPatternGenerator {
   /// start_time_s. Returns false (nothing changed) if a value is not finite or before
   /// init().
   bool reset(const InitialStance& stance, double start_time_s) noexcept;
+  /// The same, but starting from where the robot is: the COM at rest at `com_world` (x, y;
+  /// its height stays z_c above the stance), the ZMP reference there too, moving to the
+  /// middle of the feet over `blend_s` (minimum jerk), so that neither reference jumps when
+  /// the measured COM is off the middle. Steps should start after the blend (the preview of
+  /// a step appended earlier would not see the rest of it). False (nothing changed) if a
+  /// value is not finite, blend_s < 0 or before init().
+  bool resetFrom(const InitialStance& stance, double start_time_s, const Eigen::Vector2d& com_world,
+                 double blend_s) noexcept;
 
   /// Queues a step. If the previous step's SSP ends no earlier than the end of the preview
   /// window (next tick + horizon), the step's DSP follows it seamlessly: the walk is the
@@ -190,6 +198,7 @@ class WalkingPatternGenerator {
   /// ZMP reference at time t; `cursor` (a queue offset, monotone in t) speeds up the
   /// search and is updated.
   Eigen::Vector2d zmpReference(double t, int* cursor) const;
+  Eigen::Vector2d zmpReferenceOfSteps(double t, int* cursor) const;  ///< without the start blend
   void refillPreview();
   void advanceQueue(double t);
   void compose(double t);
@@ -228,6 +237,10 @@ class WalkingPatternGenerator {
   std::int64_t tick_ = 0;            ///< ticks since reset: next output at tickTime(tick_)
   double start_time_s_ = 0.0;
   Eigen::Vector2d initial_rest_world_ = Eigen::Vector2d::Zero();
+  /// resetFrom(): the start's ZMP offset from initial_rest_world_, blended out over
+  /// start_blend_s_ from start_time_s_.
+  Eigen::Vector2d start_offset_ = Eigen::Vector2d::Zero();
+  double start_blend_s_ = 0.0;
   std::array<FootPose, 2> landed_feet_{};   ///< current contact poses
   std::array<FootPose, 2> planned_feet_{};  ///< after all queued steps
   WalkingReference out_;

@@ -123,6 +123,7 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   s.task.posture_transition_s = task.getDouble("posture_transition_s", 1.0, 0.0, 60.0);
   cc.posture_transition_s = s.task.posture_transition_s;
   cc.walk.stand_before_s = task.getDouble("stand_before_walk_s", 1.0, 0.0, 60.0);
+  cc.start_blend_s = task.getDouble("start_blend_s", 1.0, 0.0, 60.0);
   task.finish();
 
   if (s.task.kind == TaskKind::Walk) {
