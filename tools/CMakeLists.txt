@@ -12,4 +12,10 @@ foreach(f softwalk-plot softwalk_plot.py)
   configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/${f} COPYONLY)
 endforeach()
 
+# softwalk-campaign SPEC --out DIR: campaigns of softwalk-sim runs on GNU parallel or a Slurm
+# job array (Python, yaml, matplotlib), copied here: it finds softwalk-sim in ../sim/.
+foreach(f softwalk-campaign softwalk_campaign.py)
+  configure_file(${f} ${CMAKE_CURRENT_BINARY_DIR}/${f} COPYONLY)
+endforeach()
+
 add_subdirectory(robot)

@@ -15,6 +15,7 @@ pkgs=(
   libosmesa6-dev liblodepng-dev       # offscreen rendering and PNG output
   imagemagick                         # the rendered walk's GIF
   python3-numpy python3-matplotlib python3-yaml  # plots from logs, identification checks
+  parallel                            # softwalk-campaign runs its tasks with GNU parallel
 )
 if [[ "${1:-}" == "--extra" ]]; then
   pkgs+=(xvfb xdotool clang-14 libfuzzer-14-dev libclang-rt-14-dev)  # lcm-spy screenshots, fuzzing
