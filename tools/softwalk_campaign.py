@@ -173,7 +173,7 @@ def substitute(v, env, where):
 
     def text(mm):
         val = evaluate(mm.group(1), env, where)
-        return label_of(val) if not isinstance(val, (list, dict)) else json.dumps(val)
+        return label_of(val)
 
     return TEMPLATE_RE.sub(text, protected).replace("\0", "${")
 
@@ -192,6 +192,10 @@ class Spec:
         if has_got:
             msg += f", got {describe(got)}"
         return SpecError(msg)
+
+    def unknown(self, key, known):
+        return SpecError(f"{self.file}: {key}: unknown key (expected one of: "
+                         f"{', '.join(sorted(known))})")
 
     def load(self):
         import yaml
@@ -214,8 +218,7 @@ class Spec:
                  "grid", "plots", "threshold", "slurm"}
         for k in doc:
             if k not in known:
-                raise self.err(str(k), f"no such key (known: {', '.join(sorted(known))})",
-                               has_got=False)
+                raise self.unknown(str(k), known)
         name = doc.get("name")
         if not isinstance(name, str) or not VARIANT_RE.match(name):
             raise self.err("name", "a campaign name (letters, digits, _ . + -)", name)
@@ -227,6 +230,7 @@ class Spec:
         self.variants = self._variants(doc.get("variants"))
         self.axes = self._grid(doc.get("grid", []))
         self.dims = ["scenario", "variant"] + [a["name"] for a in self.axes]
+        self._check_axes_used(doc)
         self.plots = self._plots(doc.get("plots", []))
         self.thresholds = self._thresholds(doc.get("threshold"))
         self.slurm = self._slurm(doc.get("slurm", {}))
@@ -263,7 +267,7 @@ class Spec:
         if isinstance(v, dict):
             extra = set(v) - {"first", "count"}
             if extra:
-                raise self.err(f"seeds.{sorted(extra)[0]}", "only first and count", has_got=False)
+                raise self.unknown(f"seeds.{sorted(extra)[0]}", {"first", "count"})
             first, count = v.get("first", 0), v.get("count")
             if not isinstance(first, int) or isinstance(first, bool) or first < 0:
                 raise self.err("seeds.first", "an integer >= 0", first)
@@ -303,8 +307,7 @@ class Spec:
                 raise self.err(key, "a mapping {name, set, args}", x)
             extra = set(x) - {"name", "set", "args", "description"}
             if extra:
-                raise self.err(f"{key}.{sorted(extra)[0]}", "one of name, set, args, description",
-                               has_got=False)
+                raise self.unknown(f"{key}.{sorted(extra)[0]}", {"name", "set", "args", "description"})
             n = x.get("name")
             if not isinstance(n, str) or not VARIANT_RE.match(n):
                 raise self.err(f"{key}.name", "a variant name (letters, digits, _ . + -)", n)
@@ -334,8 +337,7 @@ class Spec:
                 raise self.err(key, "an axis {name, values, set}", a)
             extra = set(a) - {"name", "values", "set", "description"}
             if extra:
-                raise self.err(f"{key}.{sorted(extra)[0]}", "one of name, values, set, description",
-                               has_got=False)
+                raise self.unknown(f"{key}.{sorted(extra)[0]}", {"name", "values", "set", "description"})
             n = a.get("name")
             if not isinstance(n, str) or not NAME_RE.match(n) or n in RESERVED:
                 raise self.err(f"{key}.name", "an identifier, not one of "
@@ -355,13 +357,39 @@ class Spec:
             if len(set(labels)) != len(labels):
                 raise self.err(f"{key}.values", "values with distinct labels", labels)
             aset = self._set(a.get("set", {}), f"{key}.set")
-            if not aset and not all(cases):
-                raise self.err(f"{key}.set", f"the overrides axis '{n}' sets (or a set: in "
-                               "every value)", has_got=False)
             out.append({"name": n, "values": vals, "labels": labels, "set": aset, "cases": cases,
                         "numeric": all(is_number(x) for x in vals),
                         "description": a.get("description", "")})
         return out
+
+    def _check_axes_used(self, doc):
+        """An axis must change the tasks: set something itself, have values with set:, or be
+        referenced in a template (a magnitude used by a direction axis)."""
+        refs = set()
+
+        def scan(v):
+            if isinstance(v, dict):
+                for x in v.values():
+                    scan(x)
+            elif isinstance(v, list):
+                for x in v:
+                    scan(x)
+            elif isinstance(v, str):
+                for m in TEMPLATE_RE.finditer(v.replace("$${", "")):
+                    refs.update(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", m.group(1).split(".")[0]
+                                           if "*" not in m.group(1) else m.group(1)))
+        scan(self.set)
+        for v in self.variants:
+            scan(v["set"])
+            scan(v["args"])
+        for a in self.axes:
+            scan(a["set"])
+            scan(a["cases"])
+        for i, a in enumerate(self.axes):
+            if not a["set"] and not any(a["cases"]) and a["name"] not in refs:
+                raise self.err(f"grid[{i}].set", f"overrides for axis '{a['name']}' (set:, set: in "
+                               "its values, or a ${" + a["name"] + "} in another axis' set)",
+                               has_got=False)
 
     def _dim(self, key, v, allow_none=True):
         if v is None and allow_none:
@@ -380,8 +408,8 @@ class Spec:
                 raise self.err(key, "a plot {name, x, series, facet, y}", p)
             extra = set(p) - {"name", "x", "series", "facet", "y", "title"}
             if extra:
-                raise self.err(f"{key}.{sorted(extra)[0]}", "one of name, x, series, facet, y, title",
-                               has_got=False)
+                raise self.unknown(f"{key}.{sorted(extra)[0]}", {"name", "x", "series", "facet", "y",
+                                                                  "title"})
             name = p.get("name", f"plot{i}")
             if not isinstance(name, str) or not VARIANT_RE.match(name):
                 raise self.err(f"{key}.name", "a file name stem (letters, digits, _ . + -)", name)
@@ -437,8 +465,7 @@ class Spec:
         known = {"time", "mem", "cpus_per_task", "throttle", "partition", "account", "extra"}
         extra = set(v) - known
         if extra:
-            raise self.err(f"slurm.{sorted(extra)[0]}", "one of " + ", ".join(sorted(known)),
-                           has_got=False)
+            raise self.unknown(f"slurm.{sorted(extra)[0]}", known)
         out = dict(DEFAULT_SLURM)
         out.update(v)
         if not isinstance(out["time"], str) or not re.match(r"^(\d+-)?\d+(:\d\d){0,2}$", out["time"]):
@@ -747,6 +774,7 @@ def preflight(spec, sim):
         p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         if p.returncode == 2:
             msg = next((ln for ln in p.stderr.splitlines() if ln.strip()), "exit code 2")
+            msg = msg[len("softwalk-sim: "):] if msg.startswith("softwalk-sim: ") else msg
             raise SpecError(f"{spec.file}: task {t['index']} ({cell_text(spec, t)}): softwalk-sim "
                             f"refused it: {msg}")
 
@@ -784,19 +812,18 @@ def run_local(spec, out, jobs, bar):
         proc = subprocess.Popen(cmd, env=env)
         stopping = []
 
-        def on_term(signum, frame):
-            # parallel stops starting tasks on SIGTERM and waits for the running ones.
+        def on_signal(signum, frame):
+            # Passed on to parallel (which may have it already, from the terminal or a kill of
+            # the process group): on SIGTERM it starts no more tasks and waits for the running
+            # ones, on SIGINT it stops the running ones too. Either way the tasks not finished
+            # have no status and run again on the next start.
             stopping.append(signum)
             if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
+                proc.send_signal(signum)
 
-        signal.signal(signal.SIGTERM, on_term)
-        while True:
-            try:
-                rc = proc.wait()
-                break
-            except KeyboardInterrupt:
-                stopping.append(signal.SIGINT)  # parallel got it from the terminal too
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+        rc = proc.wait()
         wall = time.monotonic() - start
         now_done = sum(task_state(fp, out, i)[2] for i in pending)
         print(f"{PROG}: {now_done} of {len(pending)} tasks run in {wall:.1f} s "
@@ -952,7 +979,9 @@ def thresholds(spec, rows):
                 per.append((val, s))
             best, broken, above = None, False, []
             for val, s in per:
-                ok = s["n"] > 0 and s["rate"] >= th["rate"]
+                if s["n"] == 0:
+                    continue  # no result yet: neither passes nor breaks the run of passes
+                ok = s["rate"] >= th["rate"]
                 if ok and not broken:
                     best = val
                 elif ok:
@@ -1071,8 +1100,8 @@ def aggregate(spec, out, fp):
               f"{first['task']['index']}: {first['status'].get('message', '')}", file=sys.stderr)
         return EXIT_USAGE
     if missing:
-        print(f"{PROG}: {missing} tasks not done: rerun the same command to run them",
-              file=sys.stderr)
+        print(f"{PROG}: {missing} tasks not done: run the campaign again (the same command, or "
+              "the Slurm array) to run them", file=sys.stderr)
         return EXIT_INCOMPLETE
     return EXIT_OK
 
