@@ -48,7 +48,7 @@ for f in campaign.json results.csv results.md plots/success.png plots/tilt.png j
 done
 rows=$(($(wc -l < run/results.csv) - 1))
 [[ $rows -eq 8 ]] || fail "results.csv has $rows rows, expected 8"
-[[ $(grep -c ',completed,' run/results.csv) -eq 8 ]] || fail "not 8 completed tasks in results.csv"
+[[ $(cut -d, -f6 run/results.csv | grep -c '^completed$') -eq 8 ]] || fail "not 8 completed tasks in results.csv"
 head -1 run/results.csv | grep -q '^index,scenario,seed,variant,lag,result,exit_code' ||
   fail "results.csv header: $(head -1 run/results.csv)"
 grep -q '| standing | open_loop | 0.13 | 2 | 2 | 1 |' run/results.md || fail "results.md cell row"
@@ -109,7 +109,8 @@ rc=$?
 [[ $rc -ne 0 ]] || fail "the killed campaign exited 0"
 done1=$(ls long/tasks/*/status.json | wc -l)
 [[ $done1 -ge 4 && $done1 -lt 24 ]] || fail "$done1 of 24 tasks done when killed (expected 4..23)"
-pgrep -g "$pid" >/dev/null && fail "processes of the killed campaign still run"
+for _ in $(seq 100); do pgrep -g "$pid" >/dev/null || break; sleep 0.05; done  # tasks ending
+pgrep -a -g "$pid" && fail "processes of the killed campaign still run 5 s after it ended"
 ! find long -name '*.tmp.*' | grep -q . || fail "temporary files left: $(find long -name '*.tmp.*')"
 stat -c '%n %i %Y' long/tasks/*/status.json long/tasks/*/summary.json > before.txt
 jobs1=$(grep -c -- '--task' long/joblog.txt)
@@ -145,7 +146,7 @@ done
 rc=$?
 [[ $rc -eq 1 ]] || { cat agg.txt; fail "--aggregate-only with 6 tasks missing: exit code $rc, expected 1"; }
 [[ $(($(wc -l < slurm/results.csv) - 1)) -eq 8 ]] || fail "slurm/results.csv rows"
-[[ $(grep -c ',completed,' slurm/results.csv) -eq 2 ]] || fail "slurm/results.csv: not 2 completed"
-[[ $(grep -c ',missing,' slurm/results.csv) -eq 6 ]] || fail "slurm/results.csv: not 6 missing"
+[[ $(cut -d, -f6 slurm/results.csv | grep -c '^completed$') -eq 2 ]] || fail "slurm/results.csv: not 2 completed"
+[[ $(cut -d, -f6 slurm/results.csv | grep -c '^missing$') -eq 6 ]] || fail "slurm/results.csv: not 6 missing"
 echo "ok: 8 tasks run, spec errors refused, killed with $done1 of 24 done and resumed with" \
      "$jobs2 run, Slurm ids 1 and 6 identical to the local run"
