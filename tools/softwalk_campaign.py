@@ -692,26 +692,32 @@ def run_task(spec, out, i, fp=None):
     _, _, done = task_state(fp, out, i)
     if done:
         return EXIT_OK
-    for f in ("status.json", "summary.json"):
-        try:
-            os.remove(os.path.join(d, f))
-        except FileNotFoundError:
-            pass
+    for f in os.listdir(d):  # an unfinished earlier attempt: its record and temporary files
+        if f in ("status.json", "summary.json") or ".tmp." in f:
+            try:
+                os.remove(os.path.join(d, f))
+            except FileNotFoundError:
+                pass
     tmp_summary = os.path.join(d, f"summary.json.tmp.{os.getpid()}")
     tmp_err = os.path.join(d, f"stderr.txt.tmp.{os.getpid()}")
     cmd = [sim] + spec.sim_args(t) + ["--quiet", "--summary", tmp_summary]
 
     def on_term(signum, frame):
+        # Once: GNU parallel sends SIGTERM again while this task cleans up.
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         raise Interrupted()
 
     signal.signal(signal.SIGTERM, on_term)
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signal.signal(signal.SIGINT, on_term)
     start = time.monotonic()
     proc = None
     try:
         with open(tmp_err, "w") as err:
             proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
             rc = proc.wait()
-    except (Interrupted, KeyboardInterrupt):
+    except Interrupted:
         if proc and proc.poll() is None:
             proc.terminate()
             try:
@@ -722,6 +728,9 @@ def run_task(spec, out, i, fp=None):
             if os.path.exists(f):
                 os.remove(f)
         return 130
+    # The run is over: its record is written even if a signal comes now (a few ms).
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     wall = time.monotonic() - start
     with open(tmp_err, encoding="utf-8", errors="replace") as f:
         err_text = f.read()

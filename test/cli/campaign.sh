@@ -107,10 +107,10 @@ kill -TERM -- -"$pid"
 wait "$pid"
 rc=$?
 [[ $rc -ne 0 ]] || fail "the killed campaign exited 0"
-done1=$(ls long/tasks/*/status.json | wc -l)
-[[ $done1 -ge 4 && $done1 -lt 24 ]] || fail "$done1 of 24 tasks done when killed (expected 4..23)"
 for _ in $(seq 100); do pgrep -g "$pid" >/dev/null || break; sleep 0.05; done  # tasks ending
 pgrep -a -g "$pid" && fail "processes of the killed campaign still run 5 s after it ended"
+done1=$(ls long/tasks/*/status.json | wc -l)
+[[ $done1 -ge 4 && $done1 -lt 24 ]] || fail "$done1 of 24 tasks done when killed (expected 4..23)"
 ! find long -name '*.tmp.*' | grep -q . || fail "temporary files left: $(find long -name '*.tmp.*')"
 stat -c '%n %i %Y' long/tasks/*/status.json long/tasks/*/summary.json > before.txt
 jobs1=$(grep -c -- '--task' long/joblog.txt)
