@@ -823,15 +823,15 @@ def run_local(spec, out, jobs, bar):
 
         def on_signal(signum, frame):
             # Passed on to parallel (which may have it already, from the terminal or a kill of
-            # the process group): on SIGTERM it starts no more tasks and waits for the running
-            # ones, on SIGINT it stops the running ones too. Either way the tasks not finished
-            # have no status and run again on the next start.
+            # the process group): on SIGINT and SIGTERM it stops the running tasks (they leave
+            # no record and run again on the next start), on SIGHUP it starts no more tasks
+            # and waits for the running ones to finish.
             stopping.append(signum)
             if proc.poll() is None:
                 proc.send_signal(signum)
 
-        signal.signal(signal.SIGTERM, on_signal)
-        signal.signal(signal.SIGINT, on_signal)
+        for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
+            signal.signal(sig, on_signal)
         rc = proc.wait()
         wall = time.monotonic() - start
         now_done = sum(task_state(fp, out, i)[2] for i in pending)
@@ -841,7 +841,7 @@ def run_local(spec, out, jobs, bar):
             left = len(pending) - now_done
             print(f"{PROG}: interrupted with {left} tasks to do: rerun the same command to resume",
                   file=sys.stderr)
-            return 130 if stopping[0] == signal.SIGINT else 143
+            return 128 + stopping[0]
     return aggregate(spec, out, fp)
 
 
@@ -1255,8 +1255,8 @@ outputs in DIR:
   plots/NAME.png         the plots the spec declares
   slurm.sh               with --slurm: the sbatch job-array script
 
-A campaign interrupted (Ctrl-C, SIGTERM) resumes with the same command: only tasks without
-a complete result are run again. softwalk-sim is $SOFTWALK_SIM, else ../sim/softwalk-sim
+A campaign interrupted (Ctrl-C, SIGTERM: running tasks are stopped; SIGHUP: they finish
+first) resumes with the same command: only tasks without a complete result are run again. softwalk-sim is $SOFTWALK_SIM, else ../sim/softwalk-sim
 next to this tool (the build tree), else softwalk-sim on PATH.
 The spec format: config/campaigns/README.md. Running campaigns: docs/campaigns.md.
 
