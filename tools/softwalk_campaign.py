@@ -529,7 +529,8 @@ class Spec:
 
     def fingerprint(self):
         ident = {"format": FORMAT, "name": self.name,
-                 "scenarios": [{"file": s["file"], "sha256": s["sha256"]} for s in self.scenarios],
+                 # what the scenarios are, not where the spec finds them
+                 "scenarios": [{"name": s["name"], "sha256": s["sha256"]} for s in self.scenarios],
                  "tasks": [{k: t[k] for k in ("scenario", "seed", "variant", "overrides", "args")}
                            for t in self.tasks]}
         return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()
@@ -1156,7 +1157,9 @@ def plots(spec, rows, out):
                         else:
                             ys.append(statistics.fmean(vals) if stat == "mean" else median(vals))
                         ns.append(f"n={len(vals)}")
-                off = (si - (len(series) - 1) / 2) * (0.06 if not numeric_x else 0)
+                # Series side by side, a little apart, so that equal values stay visible.
+                span = (max(xpos) - min(xpos)) or 1.0
+                off = (si - (len(series) - 1) / 2) * (0.06 if not numeric_x else 0.012 * span)
                 xp = [x + off for x in xpos]
                 lab = str(sv) if sv is not None else None
                 if stat == "success_rate":
