@@ -1252,6 +1252,7 @@ outputs in DIR:
   campaign.json          the resolved spec and the expanded task list (with a fingerprint)
   tasks/NNNNN/           summary.json, status.json (exit code, result), stderr.txt of task N
   joblog.txt             GNU parallel's job log (appended on every run)
+  pending.txt            the task indices the last local run gave to GNU parallel
   results.csv            one row per task: its dimensions, result and the summary's keys
   results.md             per cell: n, successes, success rate with a 95 % Wilson interval,
                          medians of com_error_rms_m and max_tilt_deg; thresholds
@@ -1259,8 +1260,9 @@ outputs in DIR:
   slurm.sh               with --slurm: the sbatch job-array script
 
 A campaign interrupted (Ctrl-C, SIGTERM: running tasks are stopped; SIGHUP: they finish
-first) resumes with the same command: only tasks without a complete result are run again. softwalk-sim is $SOFTWALK_SIM, else ../sim/softwalk-sim
-next to this tool (the build tree), else softwalk-sim on PATH.
+first) resumes with the same command: only tasks without a complete result are run
+again. softwalk-sim is $SOFTWALK_SIM, else ../sim/softwalk-sim next to this tool (the
+build tree), else softwalk-sim on PATH.
 The spec format: config/campaigns/README.md. Running campaigns: docs/campaigns.md.
 
 exit codes: 0 done, 1 tasks not done (rerun to resume), 2 usage or configuration error."""
@@ -1290,7 +1292,7 @@ def main(argv):
                     help="only aggregate the results in DIR (after a Slurm array)")
     ap.add_argument("--list", action="store_true",
                     help="print the expanded tasks (index, dimensions, softwalk-sim arguments)")
-    ap.add_argument("--no-bar", action="store_true", help="no progress bar")
+    ap.add_argument("--no-bar", action="store_true", help="no progress bar (parallel --bar, shown when stderr is a terminal)")
     a = ap.parse_args(argv)
     modes = sum([a.slurm, a.task is not None, a.aggregate_only, a.list])
     if modes > 1:
