@@ -524,6 +524,57 @@ TEST(WalkingPattern, StandsStillWithoutFootsteps) {
   EXPECT_LT((first.com_pos_world.head<2>() - stance.midpointWorld().head<2>()).norm(), 1e-12);
 }
 
+TEST(WalkingPattern, StartingFromAnOffCentreComBlendsInWithoutAJump) {
+  // The COM 4 cm behind and 1 cm beside the middle of the feet: the references start
+  // there at rest and move to the middle smoothly; without the blend the ZMP reference is
+  // at the middle at once and the cart-table ZMP lurches toward it.
+  const InitialStance stance = halfSittingStance(kFarFrame);
+  const WalkingPatternConfig config;
+  const Eigen::Vector2d mid = stance.midpointWorld().head<2>();
+  const Eigen::Vector2d com0 = mid + Eigen::Vector2d(-0.04, 0.01);
+  const double t0 = 3.0;
+  struct Run {
+    double max_zmp_step = 0.0, max_com_acc = 0.0;
+    WalkingReference first, last;
+  };
+  auto run = [&](double blend) {
+    WalkingPatternGenerator wpg;
+    wpg.init(config, stance);
+    Run out;
+    EXPECT_TRUE(wpg.resetFrom(stance, t0, com0, blend));
+    out.first = wpg.update();
+    WalkingReference prev = out.first;
+    for (int k = 0; k < static_cast<int>(std::lround(6.0 / config.dt_s)); ++k) {
+      const WalkingReference& r = wpg.update();
+      out.max_zmp_step = std::max(out.max_zmp_step, (r.zmp_world - prev.zmp_world).norm());
+      out.max_com_acc = std::max(out.max_com_acc, r.com_acc_world.norm());
+      prev = r;
+    }
+    out.last = prev;
+    // Bad inputs change nothing.
+    EXPECT_FALSE(wpg.resetFrom(stance, t0, Eigen::Vector2d(NAN, 0.0), blend));
+    EXPECT_FALSE(wpg.resetFrom(stance, t0, com0, -1.0));
+    return out;
+  };
+  const Run blended = run(1.0);
+  const Run jumped = run(0.0);
+  for (const Run* r : {&blended, &jumped}) {
+    // Both start at rest where the COM is and end at rest above the middle.
+    EXPECT_LT((r->first.com_pos_world.head<2>() - com0).norm(), 1e-12);
+    EXPECT_LT(r->first.com_vel_world.norm(), 1e-12);
+    EXPECT_LT((r->last.com_pos_world.head<2>() - mid).norm(), 1e-4);
+    EXPECT_TRUE(r->last.finished);
+  }
+  EXPECT_FALSE(blended.first.finished);
+  // The blend: the cart-table ZMP moves at most ~6 mm a tick (a DSP's pace) and the COM
+  // accelerates at 0.2 m/s^2; without it, twice the ZMP's pace and 1.5 times the push.
+  // (reset() instead would put the COM reference 4 cm from the COM at once.)
+  EXPECT_LT(blended.max_zmp_step, 7e-3);
+  EXPECT_LT(blended.max_com_acc, 0.25);
+  EXPECT_LT(blended.max_zmp_step, 0.5 * jumped.max_zmp_step);
+  EXPECT_LT(blended.max_com_acc, 0.75 * jumped.max_com_acc);
+}
+
 // ---------------------------------------------------------------------------------------
 // Online use
 
