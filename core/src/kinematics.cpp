@@ -1,5 +1,8 @@
 #include "softwalk/kinematics.hpp"
 
+#include "softwalk/robot_description.hpp"
+#include "softwalk/urdf_edit.hpp"
+
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -84,8 +87,32 @@ KinematicModel KinematicModel::fromUrdfString(const std::string& xml,
   return build(xml, base_link, "<URDF string>");
 }
 
+KinematicModel KinematicModel::fromRobot(const RobotDescription& robot) {
+  std::ifstream file(robot.urdf_path);
+  if (!file) throw std::runtime_error("KinematicModel: cannot open URDF file '" + robot.urdf_path + "'");
+  std::stringstream buffer;
+  buffer << file.rdbuf();
+  return build(buffer.str(), robot.base_link, robot.urdf_path, &robot);
+}
+
+void applyLinkComOffsets(urdf::ModelInterface& model,
+                         const std::vector<std::pair<std::string, std::array<double, 3>>>& offsets,
+                         const std::string& what) {
+  for (const auto& [name, offset] : offsets) {
+    const auto it = model.links_.find(name);
+    if (it == model.links_.end() || !it->second)
+      throw std::invalid_argument(what + ": no link named \"" + name + "\" in the URDF");
+    if (!it->second->inertial)
+      throw std::invalid_argument(what + ": link \"" + name + "\" has no <inertial>");
+    urdf::Vector3& origin = it->second->inertial->origin.position;
+    origin.x += offset[0];
+    origin.y += offset[1];
+    origin.z += offset[2];
+  }
+}
+
 KinematicModel KinematicModel::build(const std::string& xml, const std::string& base_link,
-                                     const std::string& source) {
+                                     const std::string& source, const RobotDescription* corrections) {
   urdf::ModelInterfaceSharedPtr urdf_model;
   try {
     urdf_model = urdf::parseURDF(xml);
@@ -97,6 +124,7 @@ KinematicModel KinematicModel::build(const std::string& xml, const std::string& 
     throw std::runtime_error("KinematicModel: cannot parse " + describe(source) +
                              " (urdfdom rejected it; its message is printed above)");
 
+  if (corrections) applyLinkComOffsets(*urdf_model, corrections->link_com_offset_m, "robot_com_offset_m");
   const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
   if (!base_link.empty()) {
     if (!urdf_model->getLink(base_link))

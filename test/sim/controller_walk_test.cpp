@@ -82,5 +82,36 @@ TEST(ControllerWalk, ARobotWithoutClosedFormLegsWalksOnTheNumericalSolve) {
   EXPECT_EQ(r.metrics.ik_closed_form_ticks, 0);
 }
 
+// A robot whose COM at half-sitting sits 4 cm behind the middle of its soles (HRP-4 with
+// its torso's COM moved back, in the controller's model and the simulated robot alike):
+// standing starts from the measured COM, with no jump of the COM reference, and the
+// paper's walk goes as usual.
+TEST(ControllerWalk, ARobotWithItsComBehindTheSolesStandsAndWalks) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  rig.scenario.robot.link_com_offset_m = {{rig.scenario.robot.torso_frame, {{-0.229, 0.0, 0.0}}}};
+  ASSERT_TRUE(rig.start("mujoco", 3)) << rig.error;
+  hal::SimGroundTruth truth;
+  rig.simulator().groundTruth(truth);
+  const double mid_x = 0.5 * (truth.sole_pose_world[0].translation().x() + truth.sole_pose_world[1].translation().x());
+  ASSERT_LT(truth.com_pos_world.x() - mid_x, -0.039);  // the robot is what the test says
+  // The first stabilized tick's COM reference is where the COM is.
+  for (int k = 0; k < 3; ++k) ASSERT_EQ(rig.loop.tick().read, hal::HalStatus::Ok);
+  ASSERT_EQ(rig.controller().state(), ControllerState::Standing);
+  EXPECT_LT((rig.controller().telemetry().reference.com_pos_world.head<2>() -
+             rig.controller().estimate().com_pos_world.head<2>()).norm(), 0.005);
+
+  run::EpisodeOptions o;
+  o.run_s = rig.scenario.duration_s;
+  o.fall = rig.scenario.fall;
+  run::EpisodeResult r;
+  run::RunError error;
+  ASSERT_TRUE(run::runEpisode(rig.loop, rig.scenario, o, r, error)) << error.message;
+  EXPECT_TRUE(r.completed) << r.failure;
+  EXPECT_EQ(rig.controller().telemetry().steps_completed, 4);
+  EXPECT_EQ(rig.loop.filter().status().event_count, 0);
+  EXPECT_LT(r.metrics.comRms(), 0.01);
+  EXPECT_LT(r.max_tilt_deg, 3.0);
+}
+
 }  // namespace
 }  // namespace softwalk::test

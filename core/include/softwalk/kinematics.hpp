@@ -47,6 +47,8 @@
 
 namespace softwalk {
 
+struct RobotDescription;
+
 class KinematicModel {
  public:
   enum class JointType : int { Revolute = 0, Prismatic = 1 };
@@ -59,6 +61,9 @@ class KinematicModel {
   static KinematicModel fromUrdfFile(const std::string& path, const std::string& base_link);
   /// Same from URDF text; error messages name the source as "<URDF string>".
   static KinematicModel fromUrdfString(const std::string& xml, const std::string& base_link);
+  /// The robot's model: its URDF file with the description's corrections
+  /// (RobotDescription::link_com_offset_m). Throws as fromUrdfFile().
+  static KinematicModel fromRobot(const RobotDescription& robot);
 
   int numJoints() const { return static_cast<int>(joint_names_.size()); }
   int nv() const { return 6 + numJoints(); }
@@ -112,7 +117,7 @@ class KinematicModel {
  private:
   KinematicModel() = default;
   static KinematicModel build(const std::string& xml, const std::string& base_link,
-                              const std::string& source);
+                              const std::string& source, const RobotDescription* corrections = nullptr);
 
   template <typename T>
   using AlignedVector = std::vector<T, Eigen::aligned_allocator<T>>;

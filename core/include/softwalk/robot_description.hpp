@@ -52,6 +52,10 @@ struct RobotDescription {
   std::array<std::vector<std::string>, 2> leg_joints;  ///< hip to ankle, per Side index
   /// Half-sitting posture [rad]; joints not listed are at 0.
   std::vector<std::pair<std::string, double>> half_sitting;
+  /// Corrections of the URDF's link centres of mass, link frame [m] (scenario key
+  /// robot_com_offset_m): applied to the controller's model (KinematicModel::fromRobot) and
+  /// the simulated robot alike, i.e. the robot is this, not the file.
+  std::vector<std::pair<std::string, std::array<double, 3>>> link_com_offset_m;
   SoleGeometry sole;
   ServoModel servo_default;
   /// Per-joint servo overrides (joint name, model).

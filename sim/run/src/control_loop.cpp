@@ -13,7 +13,7 @@ bool ControlLoop::build(const Scenario& scenario, const ControllerConfig& config
   // The controller's model and the simulated robot come from the same URDF.
   try {
     model_ = std::make_unique<KinematicModel>(
-        KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
+        KinematicModel::fromRobot(scenario.robot));
     controller_.init(*model_, scenario.robot, config);
   } catch (const std::exception& e) {
     error = {kExitUsage, scenario.robot.urdf_path + ": " + e.what()};

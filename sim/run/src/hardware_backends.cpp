@@ -18,7 +18,7 @@ std::unique_ptr<Backend> makeCanBackend(config::YamlReader& options, const sim::
   options.finish();
   hal::can::CanHalOptions o;
   o.map = hal::can::loadBusMap(path);
-  const KinematicModel model = KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link);
+  const KinematicModel model = KinematicModel::fromRobot(scenario.robot);
   o.servos = hal::can::servoSettings(model, scenario.robot);
   return std::make_unique<HalBackend>("can", std::make_unique<hal::can::CanHal>(std::move(o)));
 }

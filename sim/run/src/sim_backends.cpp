@@ -316,7 +316,7 @@ int runSimulatorBridge(const sim::SimScenario& scenario, const BridgeOptions& op
   Controller posture;  // only for the half-sitting posture of the start
   try {
     model = std::make_unique<KinematicModel>(
-        KinematicModel::fromUrdfFile(scenario.robot.urdf_path, scenario.robot.base_link));
+        KinematicModel::fromRobot(scenario.robot));
     posture.init(*model, scenario.robot, scenario.controller);
   } catch (const std::exception& e) {
     return fail(scenario.robot.urdf_path + ": " + e.what(), kExitUsage);

@@ -40,6 +40,8 @@
 //     njmax squared).
 #include "softwalk/sim/world.hpp"
 
+#include "softwalk/urdf_edit.hpp"
+
 #include <urdf_model/model.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -554,13 +556,7 @@ void applyPlantToLinks(urdf::ModelInterface& model, const PlantOptions& plant, c
     link_named(name, "link_mass_scale");
     scale[name] = f;
   }
-  for (const auto& [name, offset] : plant.com_offset_m) {
-    // The inertial origin is in the link frame: the offset is added there.
-    auto& origin = link_named(name, "com_offset_m")->inertial->origin.position;
-    origin.x += offset[0];
-    origin.y += offset[1];
-    origin.z += offset[2];
-  }
+  applyLinkComOffsets(model, plant.com_offset_m, "plant.com_offset_m");
   for (auto& [name, link] : model.links_) {
     if (!link || !link->inertial) continue;
     const auto it = scale.find(name);
@@ -672,6 +668,7 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
   // The plant's departures from the description (PlantOptions): the model's links here, the
   // sole material and friction in these copies, the servo gains in writeJoint().
   const PlantOptions& plant = world_options.plant;
+  applyLinkComOffsets(*model, description.link_com_offset_m, "robot_com_offset_m");
   applyPlantToLinks(*model, plant, urdf_name);
   RobotDescription desc = description;
   desc.sole.friction *= plant.friction_scale;

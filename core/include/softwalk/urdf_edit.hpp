@@ -1,0 +1,21 @@
+// Edits of a parsed URDF that the controller's kinematic model and the simulated robot
+// both apply (RobotDescription::link_com_offset_m), so that they stay one robot.
+#pragma once
+
+#include <urdf_model/model.h>
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace softwalk {
+
+/// Adds each offset to its link's centre of mass (the <inertial> origin, in the link
+/// frame). Throws std::invalid_argument naming `what` and the link when a link does not
+/// exist or has no <inertial>.
+void applyLinkComOffsets(urdf::ModelInterface& model,
+                         const std::vector<std::pair<std::string, std::array<double, 3>>>& offsets,
+                         const std::string& what);
+
+}  // namespace softwalk
