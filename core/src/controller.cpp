@@ -303,6 +303,7 @@ void Controller::balance() noexcept {
       const Eigen::Isometry3d& contact = contact_pose_world_[i];
       in.feet[i] = {contact.translation().head<2>(), yawOf(contact.linear())};
       const FootEstimate& f = est.foot[i];
+      in.cop_valid[i] = f.cop_valid;
       SoleWrench6d& mu = in.mu_measured_sole[i];
       mu.head<3>() = f.force_sole;
       mu(SoleRow::kCopX) = f.cop_sole.x();

@@ -80,6 +80,12 @@ void SoleAdmittance::init(const SoleAdmittanceConfig& c) {
   if (!finitePositive(c.max_position_rate_m_per_s)) fail("max_position_rate_m_per_s must be > 0");
   if (!finitePositive(c.max_angle_rate_rad_per_s)) fail("max_angle_rate_rad_per_s must be > 0");
   if (!finitePositive(c.swing_return_time_s)) fail("swing_return_time_s must be > 0");
+  if (!finitePositive(c.cop_force_floor_N)) fail("cop_force_floor_N must be finite and > 0");
+  if (c.dsp_common_mode_z != SoleCommonModeZ::PerFoot && c.dsp_common_mode_z != SoleCommonModeZ::Leak &&
+      c.dsp_common_mode_z != SoleCommonModeZ::Differential)
+    fail("dsp_common_mode_z is not a known mode");
+  if (!finitePositive(c.common_mode_z_time_constant_s))
+    fail("common_mode_z_time_constant_s must be finite and > 0");
 
   SoleStiffness k;
   if (c.stiffness_source == SoleStiffnessSource::ElasticBlock) {
@@ -160,6 +166,12 @@ void SoleAdmittance::clampOffset(SoleOffset6d& d, bool& limited) const noexcept 
 
 SoleAdmittanceOutput SoleAdmittance::update(SoleContactPhase phase, const SoleWrench6d& mu_ref,
                                             const SoleWrench6d& mu_meas) noexcept {
+  return update(phase, mu_ref, mu_meas, SoleAdmittanceAux{});
+}
+
+SoleAdmittanceOutput SoleAdmittance::update(SoleContactPhase phase, const SoleWrench6d& mu_ref,
+                                            const SoleWrench6d& mu_meas,
+                                            const SoleAdmittanceAux& aux) noexcept {
   SoleAdmittanceOutput out;
   if (!initialised_) {
     out.status = SoleAdmittanceStatus::NotInitialised;
@@ -172,19 +184,42 @@ SoleAdmittanceOutput SoleAdmittance::update(SoleContactPhase phase, const SoleWr
     rate = (swing_decay_per_tick_ - 1.0) / dt * offset_;
     out.stiffness_factor = 1.0;
   } else {
-    if (!mu_ref.allFinite() || !mu_meas.allFinite()) {
+    if (!mu_ref.allFinite() || !mu_meas.allFinite() ||
+        !std::isfinite(aux.force_z_error_common_N) || !std::isfinite(aux.position_z_rate_m_per_s)) {
       out.offset_sole = offset_;
       out.stiffness_factor = stiffnessFactor(phase, config_.nominal_force_z_N);
       out.status = SoleAdmittanceStatus::InvalidInput;
       return out;
     }
-    const double kf = stiffnessFactor(phase, mu_meas[SoleRow::kForceZ]);
-    out.stiffness_factor = kf;
+    const double force_z = mu_meas[SoleRow::kForceZ];
+    const double kf = stiffnessFactor(phase, force_z);
     // Eqs. (16)-(17): delta' = a J(F_z)^-1 S (mu^c - mu), with
     // J(F_z)^-1 = diag(I, I / k_f) J(mu0)^-1 from eq. (15).
-    const SoleWrench6d error = mask_.cwiseProduct(mu_ref - mu_meas);
+    SoleWrench6d error = mu_ref - mu_meas;
+    error[SoleRow::kForceZ] -= aux.force_z_error_common_N;
+    if (!aux.cop_valid && config_.hold_unmeasured_cop) {
+      // The CoP (and the torsion about it) is the estimator's held value: not a measurement.
+      error[SoleRow::kCopX] = 0.0;
+      error[SoleRow::kCopY] = 0.0;
+      error[SoleRow::kTorsionZ] = 0.0;
+      out.cop_rows_held = true;
+    }
+    error = mask_.cwiseProduct(error);
     rate = decay_rate_per_s_ * (stiffness_nominal_inv_ * error);
-    rate.tail<3>() /= kf;
+    if (config_.load_scheduled_cop) {
+      // CoP rows k / F_s instead of k_f k / F_z0: their inverse scales by F_s / F_z0. J(mu0)
+      // maps the CoP rows to the roll/pitch columns only, so those two components carry them.
+      const double force_s = std::max(force_z, config_.cop_force_floor_N);
+      const double scale = force_s / config_.nominal_force_z_N;
+      rate[SoleRow::kRotX] *= scale;
+      rate[SoleRow::kRotY] *= scale;
+      rate[SoleRow::kRotZ] /= kf;
+      out.stiffness_factor = 1.0 / scale;
+    } else {
+      rate.tail<3>() /= kf;
+      out.stiffness_factor = kf;
+    }
+    rate[SoleRow::kPosZ] += aux.position_z_rate_m_per_s;
   }
   for (int i = 0; i < 6; ++i) {
     const double lim = i < 3 ? config_.max_position_rate_m_per_s : config_.max_angle_rate_rad_per_s;

@@ -32,6 +32,9 @@ void Stabilizer::init(const StabilizerConfig& config) {
   distributor_.init(config.distribution);
   for (auto& a : admittance_) a.init(config.admittance);
   config_ = config;
+  common_mode_z_rate_gain_ =
+      (std::exp(-config.admittance.dt_s / config.admittance.common_mode_z_time_constant_s) - 1.0) /
+      config.admittance.dt_s;
   last_distribution_ = DistributionOutput{};
   initialised_ = true;
 }
@@ -86,7 +89,45 @@ void Stabilizer::update(const StabilizerInput& in, StabilizerOutput& out,
     ft.weight_ratio = fd.weight_ratio;
     ft.mu_ref_sole = soleWrenchFromWorld(fd.force_world, fd.cop_sole, in.feet[i].yaw_rad);
     ft.mu_meas_sole = in.mu_measured_sole[i];
-    const SoleAdmittanceOutput ao = admittance_[i].update(ft.contact, ft.mu_ref_sole, ft.mu_meas_sole);
+  }
+
+  // Double support: the sum of the feet's vertical forces is M (g + z_com''), not
+  // something the foot offsets can change, so a bias in the measured sum would integrate
+  // into both z offsets without end. Leak: the mean p_c of the z offsets gets the rate
+  // -(1 - exp(-dt / tau)) / dt p_c on top of the law. Differential: in addition the
+  // common mode e_c = (e_L + e_R) / 2 of the F_z errors e_i = F_i^c - F_i is left out of
+  // both laws (each foot integrates e_i - e_c, half the difference, which the offsets do
+  // control: the differential error still decays at a), and p_c decays to zero.
+  std::array<SoleAdmittanceAux, 2> aux{};
+  for (size_t i = 0; i < 2; ++i) aux[i].cop_valid = in.cop_valid[i];
+  tel.force_z_error_common_N = 0.0;
+  tel.position_z_rate_common_m_per_s = 0.0;
+  const SoleCommonModeZ common_mode = config_.admittance.dsp_common_mode_z;
+  if (in.phase == StancePhase::DoubleSupport && common_mode != SoleCommonModeZ::PerFoot) {
+    double error_sum = 0.0, offset_sum = 0.0;
+    for (size_t i = 0; i < 2; ++i) {
+      error_sum += tel.feet[i].mu_ref_sole[SoleRow::kForceZ] - tel.feet[i].mu_meas_sole[SoleRow::kForceZ];
+      offset_sum += admittance_[i].offset()[SoleRow::kPosZ];
+    }
+    const double error_common = common_mode == SoleCommonModeZ::Differential ? 0.5 * error_sum : 0.0;
+    const double rate_common = common_mode_z_rate_gain_ * 0.5 * offset_sum;
+    // A non-finite measurement is caught by the admittance (offset held, status flagged).
+    if (std::isfinite(error_common)) {
+      for (auto& a : aux) {
+        a.force_z_error_common_N = error_common;
+        a.position_z_rate_m_per_s = rate_common;
+      }
+      tel.force_z_error_common_N = error_common;
+      tel.position_z_rate_common_m_per_s = rate_common;
+    }
+  }
+
+  for (Side side : kSides) {
+    const auto i = static_cast<size_t>(index(side));
+    StabilizerFootTelemetry& ft = tel.feet[i];
+    const SoleAdmittanceOutput ao =
+        admittance_[i].update(ft.contact, ft.mu_ref_sole, ft.mu_meas_sole, aux[i]);
+    ft.cop_rows_held = ao.cop_rows_held;
     ft.stiffness_factor = ao.stiffness_factor;
     ft.offset_sole = ao.offset_sole;
     ft.rate_sole = ao.rate_sole;

@@ -1,6 +1,7 @@
 // Property tests of the sole admittance (paper V): J(mu0) against an independent
 // distributed-spring (Winkler) sole, decay of the force/CoP error at rate a on linear and
-// perturbed soles, k_f saturation per phase, limits, swing return, bad inputs.
+// perturbed soles, k_f saturation per phase, load-scheduled CoP rows on a linear sole,
+// CoP rows held while the CoP is not measured, limits, swing return, bad inputs.
 #include "softwalk/sole_admittance.hpp"
 
 #include <gtest/gtest.h>
@@ -22,6 +23,8 @@ SoleAdmittanceConfig baseConfig() {
   c.max_angle_offset_rad = 1.0;
   c.max_position_rate_m_per_s = 100.0;
   c.max_angle_rate_rad_per_s = 100.0;
+  // The paper's eq. (15) unless a test is about the load-scheduled CoP rows.
+  c.load_scheduled_cop = false;
   return c;
 }
 
@@ -312,6 +315,157 @@ TEST(SoleAdmittance, DefaultGainToleratesOneTickOfForceLag) {
   }
 }
 
+// A linear sole whose CoP is the moment over the load: x_CoP = k_pitch Theta_y / F_z,
+// y_CoP = -k_roll Theta_x / F_z (no stiffening with load), at a fixed F_z. k_roll and
+// k_pitch come from J(mu0) = k / F_z0 (checked against the pad model above).
+SoleWrench6d linearSoleMu(const SoleAdmittance& adm, double force_z, const SoleOffset6d& d) {
+  const SoleMatrix6d& J0 = adm.nominalStiffness();
+  const double fz0 = adm.config().nominal_force_z_N;
+  const double k_pitch = J0(SoleRow::kCopX, SoleRow::kRotY) * fz0;
+  const double k_roll = -J0(SoleRow::kCopY, SoleRow::kRotX) * fz0;
+  SoleWrench6d mu = SoleWrench6d::Zero();
+  mu[SoleRow::kForceZ] = force_z;
+  mu[SoleRow::kCopX] = 0.004 + k_pitch * d[SoleRow::kRotY] / force_z;
+  mu[SoleRow::kCopY] = -0.003 - k_roll * d[SoleRow::kRotX] / force_z;
+  return mu;
+}
+
+// Contraction e_{k+1} / e_k of the CoP rows on the linear sole over `ticks` ticks: the
+// ratio of the last tick, and NaN if a tick's ratio differs from the first one's.
+Eigen::Vector2d copContraction(bool load_scheduled, SoleContactPhase phase, double force_z,
+                               int ticks) {
+  SoleAdmittanceConfig c = baseConfig();
+  c.load_scheduled_cop = load_scheduled;
+  c.controlled_rows = {{false, false, false, true, true, false}};
+  SoleAdmittance adm;
+  adm.init(c);
+  SoleWrench6d ref = linearSoleMu(adm, force_z, SoleOffset6d::Zero());
+  ref[SoleRow::kCopX] += 0.02;
+  ref[SoleRow::kCopY] -= 0.012;
+  Eigen::Vector2d ratio(0.0, 0.0);
+  SoleWrench6d meas = linearSoleMu(adm, force_z, adm.offset());
+  for (int k = 0; k < ticks; ++k) {
+    const Eigen::Vector2d e = (ref - meas).segment<2>(SoleRow::kCopX);
+    adm.update(phase, ref, meas);
+    meas = linearSoleMu(adm, force_z, adm.offset());
+    const Eigen::Vector2d e_next = (ref - meas).segment<2>(SoleRow::kCopX);
+    const Eigen::Vector2d r = e_next.cwiseQuotient(e);
+    if (k > 0 && (r - ratio).cwiseAbs().maxCoeff() > 1e-9) return Eigen::Vector2d::Constant(std::nan(""));
+    ratio = r;
+  }
+  return ratio;
+}
+
+TEST(SoleAdmittance, LoadScheduledCopRowsKeepTheDesignedRateAtAnyLoad) {
+  // On the linear sole the CoP row is k / F_z: with the CoP rows on the measured F_z the
+  // closed CoP loop contracts by 1 - a dt per tick whatever the load and the phase.
+  // Eq. (15) keeps F_z0 and scales by k_f: its contraction is 1 - a dt F_z0 / (k_f F_z),
+  // 1 - 4 a dt = 0 on a half-loaded DSP foot (the marginal case under one tick of lag).
+  const double a_dt = baseConfig().decay_rate_per_s * baseConfig().dt_s;
+  using P = SoleContactPhase;
+  struct Case { P phase; double fz_ratio; double kf; };
+  for (const Case& cs : {Case{P::DoubleSupport, 0.5, 0.5}, Case{P::DoubleSupport, 1.0, 1.0},
+                         Case{P::DoubleSupport, 0.3, 0.5}, Case{P::DoubleSupport, 1.8, 1.5},
+                         Case{P::SingleSupport, 1.0, 0.9}, Case{P::SingleSupport, 2.0, 0.9}}) {
+    const double fz = cs.fz_ratio * kFz0;
+    const Eigen::Vector2d scheduled = copContraction(true, cs.phase, fz, 5);
+    for (int i = 0; i < 2; ++i)
+      EXPECT_NEAR(scheduled[i], 1.0 - a_dt, 1e-9) << "F_z/F_z0 " << cs.fz_ratio << " row " << i;
+    // One tick: 1 - 4 a dt = 0 is deadbeat, and a ratio after it is 0 / 0.
+    const Eigen::Vector2d paper = copContraction(false, cs.phase, fz, 1);
+    for (int i = 0; i < 2; ++i)
+      EXPECT_NEAR(paper[i], 1.0 - a_dt / (cs.kf * cs.fz_ratio), 1e-9)
+          << "F_z/F_z0 " << cs.fz_ratio << " row " << i;
+  }
+}
+
+TEST(SoleAdmittance, LoadScheduledCopRowsFloorTheForce) {
+  // A measured F_z at or below zero (a biased sensor on a lifting foot) must not give a
+  // zero, negative or infinite gain: the CoP rows use the floor.
+  SoleAdmittanceConfig c = baseConfig();
+  c.load_scheduled_cop = true;
+  c.cop_force_floor_N = 20.0;
+  SoleAdmittance adm;
+  adm.init(c);
+  SoleWrench6d ref = SoleWrench6d::Zero();
+  ref[SoleRow::kCopX] = 0.01;
+  for (double fz : {-30.0, 0.0, 1e-12, 20.0}) {
+    adm.reset();
+    SoleWrench6d meas = SoleWrench6d::Zero();
+    meas[SoleRow::kForceZ] = fz;
+    const auto out = adm.update(SoleContactPhase::DoubleSupport, ref, meas);
+    ASSERT_EQ(out.status, SoleAdmittanceStatus::Ok);
+    // Theta_y' = a F_s / k_pitch * e_x with F_s = 20 N.
+    const double k_pitch = adm.nominalStiffness()(SoleRow::kCopX, SoleRow::kRotY) * kFz0;
+    EXPECT_NEAR(out.rate_sole[SoleRow::kRotY], c.decay_rate_per_s * 20.0 / k_pitch * 0.01, 1e-12)
+        << "F_z " << fz;
+    EXPECT_NEAR(out.stiffness_factor, kFz0 / 20.0, 1e-9);
+  }
+  c.cop_force_floor_N = 0.0;
+  EXPECT_THROW(adm.init(c), std::invalid_argument);
+  c.cop_force_floor_N = std::nan("");
+  EXPECT_THROW(adm.init(c), std::invalid_argument);
+}
+
+TEST(SoleAdmittance, UnmeasuredCopHoldsTheRotationsAndResumesWhenMeasured) {
+  // The estimator holds the CoP from lift-off while the foot carries less than
+  // min_cop_force_N. At touchdown that held CoP is not a measurement: the rotational
+  // offsets must stay where they are (the vertical row, which is measured, still works),
+  // and the CoP loop resumes at its design rate once the CoP is measured again.
+  for (bool scheduled : {false, true}) {
+    SoleAdmittanceConfig c = baseConfig();
+    c.load_scheduled_cop = scheduled;
+    c.hold_unmeasured_cop = true;
+    c.controlled_rows = {{false, false, true, true, true, true}};
+    LinearSoleRun r;
+    r.adm.init(c);
+    r.J_plant = r.adm.stiffnessMatrix(1.0);
+    r.mu0 << 0, 0, kFz0, 0.0, 0.0, 0.0;
+    SoleOffset6d start = SoleOffset6d::Zero();
+    start[SoleRow::kRotX] = 0.01;
+    start[SoleRow::kRotY] = -0.02;
+    start[SoleRow::kRotZ] = 0.005;
+    r.adm.setOffset(start);
+    SoleWrench6d ref = r.mu0;
+    ref[SoleRow::kForceZ] = 1.2 * kFz0;
+    ref[SoleRow::kCopX] = 0.03;  // far from the held CoP
+    ref[SoleRow::kCopY] = -0.02;
+    ref[SoleRow::kTorsionZ] = 0.4;
+    SoleAdmittanceAux aux;
+    aux.cop_valid = false;
+    const double fz_err0 = (ref - r.meas())[SoleRow::kForceZ];
+    for (int k = 0; k < 20; ++k) {
+      const auto out = r.adm.update(SoleContactPhase::DoubleSupport, ref, r.meas(), aux);
+      ASSERT_EQ(out.status, SoleAdmittanceStatus::Ok);
+      EXPECT_TRUE(out.cop_rows_held);
+      for (int i : {SoleRow::kRotX, SoleRow::kRotY, SoleRow::kRotZ})
+        EXPECT_EQ(r.adm.offset()[i], start[i]) << "tick " << k << " component " << i;
+    }
+    // The measured vertical row kept converging meanwhile.
+    EXPECT_LT(std::abs((ref - r.meas())[SoleRow::kForceZ]), 0.01 * std::abs(fz_err0));
+    // Measured again: the CoP rows move and their error decays.
+    aux.cop_valid = true;
+    const double e0 = (ref - r.meas())[SoleRow::kCopX];
+    const auto out = r.adm.update(SoleContactPhase::DoubleSupport, ref, r.meas(), aux);
+    EXPECT_FALSE(out.cop_rows_held);
+    EXPECT_NE(r.adm.offset()[SoleRow::kRotY], start[SoleRow::kRotY]);
+    const double e1 = (ref - r.meas())[SoleRow::kCopX];
+    EXPECT_LT(std::abs(e1), 0.9 * std::abs(e0)) << "scheduled " << scheduled;
+  }
+  // Switched off, the held CoP is integrated (the paper's law, for comparison).
+  SoleAdmittanceConfig c = baseConfig();
+  c.hold_unmeasured_cop = false;
+  SoleAdmittance adm;
+  adm.init(c);
+  SoleWrench6d ref = SoleWrench6d::Zero(), meas = SoleWrench6d::Zero();
+  ref[SoleRow::kForceZ] = meas[SoleRow::kForceZ] = kFz0;
+  ref[SoleRow::kCopX] = 0.03;
+  SoleAdmittanceAux aux;
+  aux.cop_valid = false;
+  adm.update(SoleContactPhase::DoubleSupport, ref, meas, aux);
+  EXPECT_GT(adm.offset()[SoleRow::kRotY], 0.0);
+}
+
 TEST(SoleAdmittance, OffsetsAndRatesStayWithinLimits) {
   SoleAdmittanceConfig c = baseConfig();
   c.controlled_rows = {{true, true, true, true, true, true}};
@@ -438,6 +592,11 @@ TEST(SoleAdmittance, InitValidatesConfig) {
   bad([](SoleAdmittanceConfig& c) { c.kf_double_support_min = 2.0; });
   bad([](SoleAdmittanceConfig& c) { c.max_angle_rate_rad_per_s = 0.0; });
   bad([](SoleAdmittanceConfig& c) { c.swing_return_time_s = 0.0; });
+  bad([](SoleAdmittanceConfig& c) { c.cop_force_floor_N = -1.0; });
+  bad([](SoleAdmittanceConfig& c) { c.common_mode_z_time_constant_s = 0.0; });
+  bad([](SoleAdmittanceConfig& c) {
+    c.common_mode_z_time_constant_s = std::numeric_limits<double>::infinity();
+  });
   bad([](SoleAdmittanceConfig& c) {
     c.stiffness_source = SoleStiffnessSource::Identified;  // all zero
   });

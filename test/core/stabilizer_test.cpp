@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 namespace softwalk {
 namespace {
@@ -146,6 +147,99 @@ TEST(Stabilizer, ResultsDoNotDependOnWhereTheStanceIs) {
     EXPECT_LT((ta.feet[i].force_ref_world - tb.feet[i].force_ref_world).norm(), 1e-7);
     EXPECT_LT((oa.offset_sole[i] - ob.offset_sole[i]).norm(), 1e-9);
   }
+}
+
+// Double support on two linear vertical springs: the sum of the true forces is the weight
+// whatever the offsets (the COM is at rest), the split depends on the difference of the z
+// offsets, F_L - F_R = 2 d0 - k_z (p_L - p_R); each sensor reads 2 N too much, so the
+// measured sum is 4 N above the reference sum. Returns the differential and common-mode
+// F_z errors and z offsets per tick.
+struct DspVerticalRun {
+  std::vector<double> diff_error, common_offset;
+};
+DspVerticalRun runDspWithBiasedSum(SoleCommonModeZ mode, double tau_s, double start_common_m) {
+  StabilizerConfig c = paperConfig();
+  c.admittance.dsp_common_mode_z = mode;
+  c.admittance.common_mode_z_time_constant_s = tau_s;
+  c.admittance.controlled_rows = {{false, false, true, false, false, false}};
+  Stabilizer st;
+  st.init(c);
+  const double k_z = -st.admittance(Side::Left).nominalStiffness()(SoleRow::kForceZ, SoleRow::kPosZ);
+  SoleOffset6d start = SoleOffset6d::Zero();
+  start[SoleRow::kPosZ] = start_common_m;
+  st.admittance(Side::Left).setOffset(start);
+  st.admittance(Side::Right).setOffset(start);
+  StabilizerInput in = restingDsp({0.4, 0.1}, 0.3);
+  const double weight = kMass * kG, d0 = 15.0, bias = 2.0;
+  DspVerticalRun run;
+  StabilizerOutput out;
+  StabilizerTelemetry tel;
+  for (int k = 0; k < 600; ++k) {  // 3 s
+    const double pl = st.admittance(Side::Left).offset()[SoleRow::kPosZ];
+    const double pr = st.admittance(Side::Right).offset()[SoleRow::kPosZ];
+    const double half_diff = d0 - 0.5 * k_z * (pl - pr);
+    in.mu_measured_sole[L](SoleRow::kForceZ) = 0.5 * weight + half_diff + bias;
+    in.mu_measured_sole[R](SoleRow::kForceZ) = 0.5 * weight - half_diff + bias;
+    st.update(in, out, tel);
+    EXPECT_TRUE(out.ok);
+    const double el = tel.feet[L].mu_ref_sole(SoleRow::kForceZ) - in.mu_measured_sole[L](SoleRow::kForceZ);
+    const double er = tel.feet[R].mu_ref_sole(SoleRow::kForceZ) - in.mu_measured_sole[R](SoleRow::kForceZ);
+    run.diff_error.push_back(0.5 * (el - er));
+    run.common_offset.push_back(0.5 * (out.offset_sole[L](SoleRow::kPosZ) + out.offset_sole[R](SoleRow::kPosZ)));
+  }
+  return run;
+}
+
+TEST(Stabilizer, DoubleSupportCommonModeZDecaysWhileTheDifferenceIsControlled) {
+  // A bias on the measured vertical sum is not something the foot offsets can correct:
+  // integrated per foot it would walk both z offsets away at a k_z^-1 2 N = 0.3 mm/s.
+  // With the common mode left out, the mean z offset decays as exp(-t / tau) from where
+  // it started, and the differential error still decays by 1 - a dt per tick.
+  const double tau = 0.2, start = 0.002, dt = 0.005, a_dt = 50.0 * dt;
+  const DspVerticalRun run = runDspWithBiasedSum(SoleCommonModeZ::Differential, tau, start);
+  for (size_t k = 0; k < run.common_offset.size(); ++k) {
+    const double expected = start * std::exp(-static_cast<double>(k + 1) * dt / tau);
+    EXPECT_NEAR(run.common_offset[k], expected, 1e-9) << "tick " << k;
+  }
+  for (size_t k = 1; k < 10; ++k)
+    EXPECT_NEAR(run.diff_error[k] / run.diff_error[k - 1], 1.0 - a_dt, 1e-9) << "tick " << k;
+  EXPECT_LT(std::abs(run.diff_error.back()), 1e-9);
+
+  // Leak: the per-foot law integrates the common-mode error e_c = -2 N at the rate
+  // r = -a e_c / k_z, the leak pulls p_c back: p_c -> dt r / (1 - exp(-dt / tau)), about
+  // a tau 2 N / k_z = 0.06 mm, from any start. The difference is corrected as before.
+  const double k_z = 0.32e6 * 0.224 * 0.13 / 0.03;
+  const double r = 50.0 * 2.0 / k_z;
+  const double bound = dt * r / (1.0 - std::exp(-dt / tau));
+  const DspVerticalRun leak = runDspWithBiasedSum(SoleCommonModeZ::Leak, tau, start);
+  EXPECT_NEAR(leak.common_offset.back(), bound, 1e-3 * bound);
+  for (size_t k = 1; k < 10; ++k)
+    EXPECT_NEAR(leak.diff_error[k] / leak.diff_error[k - 1], 1.0 - a_dt, 1e-9) << "tick " << k;
+  const DspVerticalRun leak0 = runDspWithBiasedSum(SoleCommonModeZ::Leak, tau, 0.0);
+  for (double p : leak0.common_offset) EXPECT_LE(p, bound * (1.0 + 1e-9));
+
+  // The paper's per-foot law: the common mode integrates the bias without end.
+  const DspVerticalRun paper = runDspWithBiasedSum(SoleCommonModeZ::PerFoot, tau, start);
+  EXPECT_GT(std::abs(paper.common_offset.back() - start), 0.5e-3);
+}
+
+TEST(Stabilizer, InvalidCopHoldsThatFootsRotations) {
+  // The estimator's cop_valid reaches the admittance: a foot whose CoP is not measured
+  // keeps its rotational offsets; the other foot is controlled as usual.
+  StabilizerConfig c = paperConfig();
+  c.admittance.hold_unmeasured_cop = true;
+  Stabilizer st;
+  st.init(c);
+  StabilizerInput in = restingDsp({0.0, 0.0}, 0.0);
+  for (size_t i : {L, R}) in.mu_measured_sole[i](SoleRow::kCopX) = -0.03;  // CoP ref: 0
+  in.cop_valid[L] = false;
+  StabilizerOutput out;
+  StabilizerTelemetry tel;
+  for (int k = 0; k < 10; ++k) st.update(in, out, tel);
+  EXPECT_TRUE(tel.feet[L].cop_rows_held);
+  EXPECT_FALSE(tel.feet[R].cop_rows_held);
+  EXPECT_EQ(out.offset_sole[L].tail<3>(), Eigen::Vector3d::Zero());
+  EXPECT_GT(out.offset_sole[R](SoleRow::kRotY), 0.0);  // CoP behind: toes down
 }
 
 TEST(Stabilizer, NonFiniteMeasurementGivesFiniteFlaggedOutput) {

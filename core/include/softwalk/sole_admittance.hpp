@@ -31,6 +31,32 @@
 // Vertical-force dependence, eq. (15): J(F_z) = J(mu0) diag(I_3, k_f I_3), k_f = F_z/F_z0
 // saturated per phase (paper VI: [0.5, 1.5] in double support, fixed 0.9 in single).
 //
+// Load-scheduled CoP rows (load_scheduled_cop, docs/admittance.md finding 1): eq. (15)
+// keeps F_z0 in the CoP rows and scales them by k_f, dx_CoP/dTheta_y = k_f k_pitch / F_z0.
+// On a linear sole the CoP is x_CoP = k_pitch Theta_y / F_z, so the true row is
+// k_pitch / F_z and the loop gain of eq. (15) is F_z0 / (k_f F_z) times the design: x4 on
+// a DSP foot at F_z = F_z0 / 2 (k_f saturated at 0.5), x0.56 in SSP (F_z = 2 F_z0,
+// k_f = 0.9). With the switch on, the CoP rows use the measured normal force instead,
+//   dx_CoP/dTheta_y = +k_pitch / F_s,  dy_CoP/dTheta_x = -k_roll / F_s,
+//   F_s = max(F_z, cop_force_floor_N),
+// so the closed CoP loop has the designed rate a at any load (the floor keeps F_s > 0
+// whatever the sensor says). The torsion row keeps eq. (15)'s k_f.
+//
+// Unmeasured CoP (hold_unmeasured_cop, finding 3): below the estimator's min_cop_force_N
+// the CoP is not measured (the estimator holds the last one, e.g. from lift-off); the
+// CoP rows and the torsion row (computed about that CoP) are then not integrated: their
+// offsets are held until the CoP is measured again.
+//
+// Common-mode vertical force (dsp_common_mode_z, finding 2) couples the two feet and is
+// applied by the Stabilizer through SoleAdmittanceAux. In double support the sum of the
+// feet's vertical forces is set by gravity and the COM acceleration, not by the offsets:
+// the mean p_c of the two z offsets has no force to settle it, and the per-foot law
+// integrates any bias of the measured sum into it without end. Leak: the mean of the
+// z offsets also decays with time constant tau = common_mode_z_time_constant_s, a leaky
+// integrator of the common-mode error e_c (bounded: p_c -> a tau e_c / k_z). Differential:
+// in addition e_c is left out of both laws (each foot integrates half the difference of
+// the F_z errors), so p_c just decays to zero.
+//
 // Control, eqs. (16)-(17): delta' = D^-1 S (mu^c - mu) with D^-1 = a J(F_z)^-1, S the mask
 // of controlled rows, so that on the linear sole the controlled error decays as
 // e' = -a e: e(t) = e0 exp(-a t), and by (1 - a dt) per tick in discrete time. DESIGN.md
@@ -109,6 +135,13 @@ SoleMatrix6d soleStiffnessMatrix(const SoleStiffness& stiffness, double nominal_
 
 enum class SoleStiffnessSource : uint8_t { ElasticBlock = 0, Identified = 1 };
 
+/// What double support does with the common mode of the two feet's vertical rows.
+enum class SoleCommonModeZ : uint8_t {
+  PerFoot = 0,       ///< the paper: each foot integrates its own F_z error
+  Leak = 1,          ///< per foot, and the mean z offset decays with tau
+  Differential = 2,  ///< only the differential F_z error; the mean z offset decays with tau
+};
+
 struct SoleAdmittanceConfig {
   SoleStiffnessSource stiffness_source = SoleStiffnessSource::ElasticBlock;
   SoleElasticBlock elastic;
@@ -128,12 +161,32 @@ struct SoleAdmittanceConfig {
   /// servo horizontal force on a soft sole), torsion off.
   std::array<bool, 6> controlled_rows{{false, false, true, true, true, false}};
   double dt_s = 0.005;
+  /// CoP rows of J on the measured normal force, floored (header comment); false: eq. (15).
+  bool load_scheduled_cop = true;
+  double cop_force_floor_N = 15.0;  ///< F_s floor of the load-scheduled CoP rows [N]
+  /// CoP and torsion rows held while the foot's CoP is not measured (header comment).
+  bool hold_unmeasured_cop = true;
+  /// Used by the Stabilizer, double support only (header comment).
+  SoleCommonModeZ dsp_common_mode_z = SoleCommonModeZ::PerFoot;
+  double common_mode_z_time_constant_s = 0.2;  ///< tau [s]
+};
+
+/// What update() needs beyond the two wrenches. The defaults are the per-foot law.
+struct SoleAdmittanceAux {
+  bool cop_valid = true;  ///< the estimator measured this foot's CoP this tick
+  /// Subtracted from the F_z error mu^c_z - mu_z before the law (the common mode) [N].
+  double force_z_error_common_N = 0.0;
+  /// Added to the z rate before the rate limit (the common-mode decay) [m/s].
+  double position_z_rate_m_per_s = 0.0;
 };
 
 struct SoleAdmittanceOutput {
   SoleOffset6d offset_sole = SoleOffset6d::Zero();  ///< delta after limits [m, rad]
   SoleOffset6d rate_sole = SoleOffset6d::Zero();    ///< delta' applied this tick [m/s, rad/s]
-  double stiffness_factor = 1.0;                    ///< k_f used this tick
+  /// Scale of J's CoP rows against J(mu0) this tick: k_f of eq. (15), or F_z0 / F_s when
+  /// load scheduled.
+  double stiffness_factor = 1.0;
+  bool cop_rows_held = false;   ///< the CoP was not measured: CoP and torsion rows held
   bool rate_limited = false;    ///< a component of delta' was clamped
   bool offset_limited = false;  ///< a component of delta was clamped
   SoleAdmittanceStatus status = SoleAdmittanceStatus::NotInitialised;
@@ -150,6 +203,9 @@ class SoleAdmittance {
   /// sensor, both in the sole frame (ground on foot). Ignored in Swing.
   SoleAdmittanceOutput update(SoleContactPhase phase, const SoleWrench6d& mu_ref,
                               const SoleWrench6d& mu_meas) noexcept;
+  /// The same with the CoP validity and the common-mode terms of SoleAdmittanceAux.
+  SoleAdmittanceOutput update(SoleContactPhase phase, const SoleWrench6d& mu_ref,
+                              const SoleWrench6d& mu_meas, const SoleAdmittanceAux& aux) noexcept;
 
   /// k_f of eq. (15) for this phase and vertical force (Swing: 1, unused).
   double stiffnessFactor(SoleContactPhase phase, double force_z_N) const noexcept;
@@ -167,6 +223,7 @@ class SoleAdmittance {
   const SoleMatrix6d& nominalStiffness() const { return stiffness_nominal_; }
   const SoleOffset6d& offset() const { return offset_; }
   double decayRate() const { return decay_rate_per_s_; }
+  const SoleAdmittanceConfig& config() const { return config_; }
 
  private:
   void clampOffset(SoleOffset6d& offset, bool& limited) const noexcept;

@@ -36,6 +36,9 @@ struct StabilizerInput {
   std::array<FootContact, 2> feet{};                         ///< indexed by index(Side)
   /// Measured mu_i (eq. 13) in each sole frame: ground-on-foot force, CoP, torsion.
   std::array<SoleWrench6d, 2> mu_measured_sole{SoleWrench6d::Zero(), SoleWrench6d::Zero()};
+  /// The estimator measured each foot's CoP this tick (its cop_valid); else the CoP in
+  /// mu_measured_sole is a held value and the admittance does not integrate its rows.
+  std::array<bool, 2> cop_valid{{true, true}};
 };
 
 /// Per-foot part of the telemetry record.
@@ -46,12 +49,13 @@ struct StabilizerFootTelemetry {
   SoleWrench6d mu_ref_sole = SoleWrench6d::Zero();            ///< mu_i^c, sole frame
   SoleWrench6d mu_meas_sole = SoleWrench6d::Zero();           ///< mu_i, sole frame
   double weight_ratio = 0.0;                                  ///< F_i^z / F^z
-  double stiffness_factor = 1.0;                              ///< k_f of eq. (15)
+  double stiffness_factor = 1.0;  ///< CoP-row scale of J: k_f of eq. (15) or F_z0 / F_s
   SoleOffset6d offset_sole = SoleOffset6d::Zero();            ///< delta_i [m, rad]
   SoleOffset6d rate_sole = SoleOffset6d::Zero();              ///< delta_i' [m/s, rad/s]
   SoleAdmittanceStatus status = SoleAdmittanceStatus::NotInitialised;
   bool offset_limited = false;
   bool rate_limited = false;
+  bool cop_rows_held = false;  ///< CoP not measured: CoP and torsion rows held
 };
 
 /// Every reference, measurement and output of the three layers for one tick.
@@ -66,6 +70,11 @@ struct StabilizerTelemetry {
   Eigen::Vector3d force_world = Eigen::Vector3d::Zero();         ///< F of eq. (11) [N]
   ZmpComStatus zmp_com_status = ZmpComStatus::NotInitialised;
   std::uint32_t distribution_flags = 0;  ///< DistributionFlag bits
+  /// Double support with dsp_common_mode_z leak or differential: the common-mode F_z
+  /// error left out of both feet's law (differential only) [N] and the common-mode z rate
+  /// applied to both [m/s]; 0 otherwise.
+  double force_z_error_common_N = 0.0;
+  double position_z_rate_common_m_per_s = 0.0;
   std::array<StabilizerFootTelemetry, 2> feet{};
 };
 
@@ -97,6 +106,7 @@ class Stabilizer {
   ForceDistributor distributor_;
   std::array<SoleAdmittance, 2> admittance_{};
   DistributionOutput last_distribution_{};
+  double common_mode_z_rate_gain_ = 0.0;  ///< (exp(-dt / tau) - 1) / dt [1/s]
   bool initialised_ = false;
 };
 

@@ -64,6 +64,14 @@ void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
   c.max_position_rate_m_per_s = r.getDouble("max_position_rate_m_per_s", 0.1, 0.0, 2.0);
   c.max_angle_rate_rad_per_s = r.getDouble("max_angle_rate_rad_per_s", 1.0, 0.0, 10.0);
   c.swing_return_time_s = r.getDouble("swing_return_time_s", 0.1, 1e-3, 10.0);
+  c.load_scheduled_cop = r.getBool("load_scheduled_cop", true);
+  c.cop_force_floor_N = r.getDouble("cop_force_floor_N", 15.0, 1.0, 1000.0);
+  const std::string common_mode = r.getChoice("dsp_common_mode_z", {"per_foot", "leak", "differential"}, "per_foot");
+  c.dsp_common_mode_z = common_mode == "per_foot" ? SoleCommonModeZ::PerFoot
+                        : common_mode == "leak"   ? SoleCommonModeZ::Leak
+                                                  : SoleCommonModeZ::Differential;
+  c.common_mode_z_time_constant_s = r.getDouble("common_mode_z_time_constant_s", 0.2, 0.01, 100.0);
+  c.hold_unmeasured_cop = r.getBool("hold_unmeasured_cop", true);
   r.finish();
 }
 
