@@ -167,7 +167,7 @@ struct SoleAdmittanceConfig {
   /// CoP and torsion rows held while the foot's CoP is not measured (header comment).
   bool hold_unmeasured_cop = true;
   /// Used by the Stabilizer, double support only (header comment).
-  SoleCommonModeZ dsp_common_mode_z = SoleCommonModeZ::PerFoot;
+  SoleCommonModeZ dsp_common_mode_z = SoleCommonModeZ::Leak;  // measured: mass +10 % falls with per_foot (docs/admittance.md)
   double common_mode_z_time_constant_s = 0.2;  ///< tau [s]
 };
 

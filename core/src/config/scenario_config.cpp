@@ -66,7 +66,7 @@ void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
   c.swing_return_time_s = r.getDouble("swing_return_time_s", 0.1, 1e-3, 10.0);
   c.load_scheduled_cop = r.getBool("load_scheduled_cop", true);
   c.cop_force_floor_N = r.getDouble("cop_force_floor_N", 15.0, 1.0, 1000.0);
-  const std::string common_mode = r.getChoice("dsp_common_mode_z", {"per_foot", "leak", "differential"}, "per_foot");
+  const std::string common_mode = r.getChoice("dsp_common_mode_z", {"per_foot", "leak", "differential"}, "leak");
   c.dsp_common_mode_z = common_mode == "per_foot" ? SoleCommonModeZ::PerFoot
                         : common_mode == "leak"   ? SoleCommonModeZ::Leak
                                                   : SoleCommonModeZ::Differential;
