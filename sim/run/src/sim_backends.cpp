@@ -312,6 +312,10 @@ int runSimulatorBridge(const sim::SimScenario& scenario, const BridgeOptions& op
     return code;
   };
   using hal::LifecycleState;
+  if (!scenario.pushes.empty())
+    return fail(scenario.path + ": disturbances.pushes are applied by softwalk-sim's own episode (their walk "
+                "triggers read its controller): not with --bridge",
+                kExitUsage);
   std::unique_ptr<KinematicModel> model;
   Controller posture;  // only for the half-sitting posture of the start
   try {
