@@ -37,6 +37,16 @@ expect 2 "duration_s: expected a number in \[0, 3600\], got \"long\"" -- --scena
 expect 2 "duration_s: expected a number in \[0, 3600\], got \"1e9\"" -- --scenario "$tmp/range.yaml"
 expect 2 "$tmp/pads.yaml:[0-9]+: soles.pads_x: expected an odd count" -- --scenario "$tmp/pads.yaml"
 expect 2 "Euler unstable at a 0.005 s step" -- --scenario "$tmp/step.yaml"
+# --set: errors name the override; pushes and plant links are checked by name.
+standing="$config/scenarios/standing.yaml"
+expect 2 "\(--set duration_s\): duration_s: expected a number" -- --scenario "$standing" --set duration_s=soon
+expect 2 "\(--set walk.ssp_s\): walk: unknown key" -- --scenario "$standing" --set walk.ssp_s=0.7
+expect 2 "expected key.path=value" -- --scenario "$standing" --set no_value
+expect 2 "disturbances.pushes\[0\].body: no link named \"nope\"" -- --scenario "$standing" \
+  --set 'disturbances.pushes=[{at_s: 1, impulse_Ns: [5, 0, 0], body: nope}]'
+expect 2 "plant.com_offset_m: no link named \"nope\"" -- --scenario "$standing" --set 'plant.com_offset_m={nope: [0, 0, 0]}'
+expect 2 "not with --bridge" -- --scenario "$standing" --bridge tcpq://127.0.0.1:7799 \
+  --set 'disturbances.pushes=[{at_s: 1, impulse_Ns: [5, 0, 0]}]'
 
 # Nothing was written by a rejected run.
 [[ -e MUJOCO_LOG.TXT ]] && { echo "FAIL: MUJOCO_LOG.TXT written"; failures=$((failures + 1)); }
