@@ -58,3 +58,8 @@ controller:
     kf_dsp_min: 0.5
     kf_dsp_max: 1.5
     kf_ssp: 0.9
+    # The paper's per-foot law for the common-mode z offset: the default leak (tau 0.2 s)
+    # adds to the closed-loop ZMP response a part the first-order lag does not model (on
+    # this run T_p x 0.045 +- 0.006 s, y 0.026 +- 0.005 s with a 42 ms delay, R^2 0.98,
+    # not determined; 0.036 / 0.051 s, R^2 0.99 with the paper's law).
+    dsp_common_mode_z: per_foot
