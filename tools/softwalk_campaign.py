@@ -855,7 +855,8 @@ def wilson(k, n, z=1.959963984540054):
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # Clamped to contain p: at k = 0 or k = n rounding can put a bound a hair past it.
+    return (min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half)))
 
 
 def flatten_summary(summary):

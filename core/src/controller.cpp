@@ -138,6 +138,7 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
   }
   if (!(config.start_blend_s >= 0.0) || !std::isfinite(config.start_blend_s))
     throw std::invalid_argument("controller: start_blend_s must be finite and >= 0");
+  validateStepAdjustmentConfig(config.step_adjustment);
   for (const auto& leg : robot.leg_joints) {
     for (const auto& name : leg) {
       if (model.jointIndex(name) < 0) {
@@ -261,7 +262,12 @@ bool Controller::checkSafety() noexcept {
   // The WPG has not been updated yet this tick: these are the previous reference's feet.
   support_phase_ = wpg_.last().phase;
   support_tick_ = tick_;
-  telemetry_.support_world = supportPolygon(support_phase_, est, model_.sole);
+  // A swing foot the contact detector finds loaded (an early touch-down, the robot caught
+  // on it) is support as well: the hull of the feet the robot stands on.
+  StancePhase safety_phase = support_phase_;
+  for (Side s : kSides)
+    if (safety_phase == singleSupport(other(s)) && est[s].contact) safety_phase = StancePhase::DoubleSupport;
+  telemetry_.support_world = supportPolygon(safety_phase, est, model_.sole);
   const geometry2d::ConvexPolygon& support = telemetry_.support_world;
   bool inside = false;
   const Eigen::Vector2d com = est.com_pos_world.head<2>();
@@ -274,8 +280,63 @@ bool Controller::checkSafety() noexcept {
   return true;
 }
 
+void Controller::adjustStep(const EstimatorOutput& est) noexcept {
+  const StepAdjustmentConfig& cfg = config_.step_adjustment;
+  Footstep step;
+  FootPose support;
+  double remaining = 0.0;
+  if (!wpg_.currentSwing(step, support, remaining)) {
+    // The adjusted step has landed: the reference walk goes on from where the robot is,
+    // not from where the push found it (the stabilizer would pull it back there).
+    if (cfg.resync_com && step_offset_applied_.squaredNorm() > 0.0 && est.has_estimate)
+      wpg_.resyncCom(est.com_pos_world.head<2>(), est.com_vel_world.head<2>());
+    step_offset_applied_.setZero();  // between swings: the next one starts from its plan
+    telemetry_.step_adjustment_world.setZero();
+    return;
+  }
+  if (!est.has_estimate) return;
+  // Early touch-down: the swing foot found the ground in the second part of its swing
+  // (after a push the robot tips towards it): the step has landed, the walk goes on now.
+  if (cfg.early_touchdown && est[step.side].contact &&
+      remaining <= (1.0 - cfg.early_touchdown_min_progress) * step.ssp_duration_s) {
+    Eigen::Vector2d change;
+    const Eigen::Vector2d found = est[step.side].sole_pose_world.translation().head<2>();
+    if (wpg_.touchdownNow(found, &change)) {
+      step_offset_applied_ += change;
+      telemetry_.step_adjustment_world = step_offset_applied_;
+      for (size_t k = static_cast<size_t>(next_step_); k < walk_plan_local_.steps.size(); ++k)
+        walk_plan_local_.steps[k].touchdown.position_world.head<2>() += change;
+      ++telemetry_.early_touchdowns;
+    }
+    return;
+  }
+  if (remaining <= cfg.freeze_before_touchdown_s) return;
+  // DCM error: the measured COM's against the reference's (the last tick's).
+  const WalkingReference& last = wpg_.last();
+  const double w = model_.omega_rad_s;
+  const Eigen::Vector2d dcm = est.com_pos_world.head<2>() + est.com_vel_world.head<2>() / w;
+  const Eigen::Vector2d dcm_ref = last.com_pos_world.head<2>() + last.com_vel_world.head<2>() / w;
+  FootPose planned = step.touchdown;
+  planned.position_world.head<2>() -= step_offset_applied_;
+  const Eigen::Vector2d want =
+      stepAdjustment(cfg, dcm, dcm_ref, w, remaining, step.side, support, planned, model_.sole);
+  // Back on the sole: the ankles take over, the landing stays where it was moved to (no
+  // step back and forth on the DCM's way in).
+  if (want.squaredNorm() == 0.0) return;
+  const Eigen::Vector2d change = want - step_offset_applied_;
+  if (change.norm() < cfg.min_change_m) return;
+  if (!wpg_.shiftCurrentLanding(change, cfg.freeze_before_touchdown_s, cfg.swing_retarget_s)) return;
+  if (step_offset_applied_.squaredNorm() == 0.0) ++telemetry_.steps_adjusted;
+  step_offset_applied_ = want;
+  telemetry_.step_adjustment_world = want;
+  // The steps not streamed yet move with the queued ones.
+  for (size_t k = static_cast<size_t>(next_step_); k < walk_plan_local_.steps.size(); ++k)
+    walk_plan_local_.steps[k].touchdown.position_world.head<2>() += change;
+}
+
 void Controller::balance() noexcept {
   const EstimatorOutput& est = estimator_.output();
+  if (config_.step_adjustment.enabled && state_ == ControllerState::Walking) adjustStep(est);
   const WalkingReference& ref = wpg_.update();
   expected_phase_ = ref.phase;
   telemetry_.reference = ref;

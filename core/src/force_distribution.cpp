@@ -202,7 +202,47 @@ DistributionOutput ForceDistributor::distribute(const DistributionInput& input) 
       r.segment[ir] = {p_right + r_min * n, p_right + r_max * n};
 
       const double t_control = (zmp_control - p_right).dot(u) / distance;
-      if (t_control > 1.0 || t_control < 0.0) {
+      if (config_.whole_hull) {
+        // Not the paper's: the whole hull of the soles (see the header). K = the CoP
+        // offsets both soles can take about their centres; every P = t CoP_L + (1 - t)
+        // CoP_R with both CoPs at the same offset P - (P_R + t (P_L - P_R)) in K.
+        const g2::ConvexPolygon K =
+            g2::intersect(g2::makeRectangle(Eigen::Vector2d::Zero(), left.yaw_rad, half_length_, half_width_),
+                          g2::makeRectangle(Eigen::Vector2d::Zero(), right.yaw_rad, half_length_, half_width_));
+        const g2::ConvexPolygon area = g2::convexHull(g2::translated(K, p_right), g2::translated(K, p_left));
+        r.zmp_feasible = g2::nearestPoint(area, zmp_control, &inside);
+        const Eigen::Vector2d rel = r.zmp_feasible - p_right;
+        // The weights that keep the offset in K, an interval; eq. (12)'s split clamped to it.
+        const double t_split = clamp(rel.dot(u) / distance, 0.0, 1.0);
+        double s_min = 1.0, s_max = 0.0;
+        const bool met = g2::clipLine(K, rel, -delta, &s_min, &s_max);
+        const double lo = std::max(0.0, s_min), hi = std::min(1.0, s_max);
+        double t = t_split;
+        if (met && lo <= hi) {
+          t = clamp(t_split, lo, hi);
+        } else {
+          // A feasible ZMP on the area's edge meets K in a point: rounding can lose it.
+          // The weight whose offset is nearest to K (a convex function of t), by golden
+          // section, then the ZMP moved onto it (by the rounding error only).
+          double a = 0.0, b = 1.0;
+          auto gap = [&](double w) {
+            const Eigen::Vector2d o = rel - w * delta;
+            return (g2::nearestPoint(K, o) - o).squaredNorm();
+          };
+          constexpr double kGolden = 0.6180339887498949;
+          for (int it = 0; it < 60; ++it) {
+            const double m1 = b - kGolden * (b - a), m2 = a + kGolden * (b - a);
+            if (gap(m1) <= gap(m2)) b = m2; else a = m1;
+          }
+          t = 0.5 * (a + b);
+          r.zmp_feasible = p_right + t * delta + g2::nearestPoint(K, rel - t * delta);
+        }
+        const Eigen::Vector2d offset = r.zmp_feasible - (p_right + t * delta);
+        r.ratio[il] = t;
+        r.ratio[ir] = 1.0 - t;
+        r.cop[il] = p_left + offset;
+        r.cop[ir] = p_right + offset;
+      } else if (t_control > 1.0 || t_control < 0.0) {
         // Beyond (L) or (R): SSP-like projection onto that foot's part beyond its line, so
         // that the split of (12), clamp(t, 0, 1), gives it the whole force.
         flags |= kZmpOutsideBand;

@@ -77,6 +77,59 @@ bool SwingTrajectory::set(const FootPose& liftoff, const FootPose& touchdown, do
   horizontal_start_s_ = config.vertical_phase_fraction * duration_s;
   horizontal_duration_s_ = duration_s - 2.0 * horizontal_start_s_;
   apex_z_ = std::max(liftoff.position_world.z(), touchdown.position_world.z()) + config.apex_height_m;
+  corrected_ = false;
+  correction_coeffs_.setZero();
+  correction_end_.setZero();
+  return true;
+}
+
+void SwingTrajectory::retargeted(double t, Eigen::Vector2d& p, Eigen::Vector2d& v, Eigen::Vector2d& acc) const noexcept {
+  if (t >= correction_end_s_) {
+    p = correction_end_;
+    v.setZero();
+    acc.setZero();
+    return;
+  }
+  const double tau = std::max(0.0, t - correction_start_s_);
+  for (int a = 0; a < 2; ++a) {
+    const auto k = correction_coeffs_.row(a);
+    p[a] = k[0] + tau * (k[1] + tau * (k[2] + tau * (k[3] + tau * (k[4] + tau * k[5]))));
+    v[a] = k[1] + tau * (2.0 * k[2] + tau * (3.0 * k[3] + tau * (4.0 * k[4] + tau * 5.0 * k[5])));
+    acc[a] = 2.0 * k[2] + tau * (6.0 * k[3] + tau * (12.0 * k[4] + tau * 20.0 * k[5]));
+  }
+}
+
+bool SwingTrajectory::retarget(double time_since_liftoff_s, const Eigen::Vector2d& new_touchdown_xy,
+                               double min_remaining_s, double max_duration_s) noexcept {
+  const double end = horizontal_start_s_ + horizontal_duration_s_;
+  const double t0 = std::max(time_since_liftoff_s, horizontal_start_s_);
+  const double left = end - t0;
+  if (!std::isfinite(time_since_liftoff_s) || !new_touchdown_xy.allFinite() || !std::isfinite(min_remaining_s) ||
+      !(left >= min_remaining_s) || !(left > 0.0) || std::isnan(max_duration_s))
+    return false;
+  const double T = max_duration_s > 0.0 ? std::min(left, max_duration_s) : left;
+  // From the horizontal motion as it is at t0 (planned or already re-targeted).
+  const SwingSample now = evaluate(t0);
+  const Eigen::Vector2d p0 = now.position_world.head<2>();
+  const Eigen::Vector2d v0 = now.velocity_world.head<2>();
+  const Eigen::Vector2d a0 = now.acceleration_world.head<2>();
+  // Quintic from (p0, v0, a0) at tau = 0 to (target, 0, 0) at tau = T.
+  const double T2 = T * T, T3 = T2 * T, T4 = T3 * T, T5 = T4 * T;
+  for (int a = 0; a < 2; ++a) {
+    const double h = new_touchdown_xy[a] - p0[a];
+    auto k = correction_coeffs_.row(a);
+    k[0] = p0[a];
+    k[1] = v0[a];
+    k[2] = 0.5 * a0[a];
+    k[3] = (20.0 * h - 12.0 * v0[a] * T - 3.0 * a0[a] * T2) / (2.0 * T3);
+    k[4] = (-30.0 * h + 16.0 * v0[a] * T + 3.0 * a0[a] * T2) / (2.0 * T4);
+    k[5] = (12.0 * h - 6.0 * v0[a] * T - a0[a] * T2) / (2.0 * T5);
+  }
+  correction_start_s_ = t0;
+  correction_end_s_ = t0 + T;
+  correction_end_ = new_touchdown_xy;
+  corrected_ = true;
+  touchdown_.position_world.head<2>() = new_touchdown_xy;
   return true;
 }
 
@@ -87,8 +140,7 @@ SwingSample SwingTrajectory::evaluate(double time_since_liftoff_s) const noexcep
 
   // Horizontal position and yaw: one quintic blend over the non-vertical window.
   const QuinticBlend h = quinticBlend((t - horizontal_start_s_) / horizontal_duration_s_);
-  const Eigen::Vector2d delta_xy =
-      touchdown_.position_world.head<2>() - liftoff_.position_world.head<2>();
+  const Eigen::Vector2d delta_xy = touchdown_.position_world.head<2>() - liftoff_.position_world.head<2>();
   const double inv_t = 1.0 / horizontal_duration_s_;
   out.position_world.head<2>() = liftoff_.position_world.head<2>() + h.s * delta_xy;
   out.velocity_world.head<2>() = (h.ds * inv_t) * delta_xy;
@@ -96,6 +148,14 @@ SwingSample SwingTrajectory::evaluate(double time_since_liftoff_s) const noexcep
   out.yaw_rad = liftoff_.yaw_rad + h.s * yaw_change_rad_;
   out.yaw_rate_rad_s = h.ds * inv_t * yaw_change_rad_;
   out.yaw_acceleration_rad_s2 = h.dds * inv_t * inv_t * yaw_change_rad_;
+  if (corrected_ && t >= correction_start_s_) {
+    // Re-targeted (step adjustment): the horizontal motion from then on.
+    Eigen::Vector2d p, v, acc;
+    retargeted(t, p, v, acc);
+    out.position_world.head<2>() = p;
+    out.velocity_world.head<2>() = v;
+    out.acceleration_world.head<2>() = acc;
+  }
 
   // Height: up to the apex over the first half, down over the second.
   const double half = 0.5 * duration_s_;

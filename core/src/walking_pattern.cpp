@@ -175,6 +175,98 @@ const WalkingPatternGenerator::StepEntry& WalkingPatternGenerator::entry(int que
   return queue_[static_cast<std::size_t>((head_ + queue_offset) % static_cast<int>(queue_.size()))];
 }
 
+WalkingPatternGenerator::StepEntry& WalkingPatternGenerator::entryAt(int queue_offset) {
+  return queue_[static_cast<std::size_t>((head_ + queue_offset) % static_cast<int>(queue_.size()))];
+}
+
+bool WalkingPatternGenerator::resyncCom(const Eigen::Vector2d& com_world, const Eigen::Vector2d& com_vel_world) noexcept {
+  if (!initialised_ || !com_world.allFinite() || !com_vel_world.allFinite()) return false;
+  state_x_(0) = com_world.x() - origin_world_.x();
+  state_y_(0) = com_world.y() - origin_world_.y();
+  state_x_(1) = com_vel_world.x();
+  state_y_(1) = com_vel_world.y();
+  return true;
+}
+
+bool WalkingPatternGenerator::currentSwing(Footstep& step, FootPose& support, double& time_remaining_s) const noexcept {
+  if (!initialised_ || count_ == 0 || head_landed_) return false;
+  const StepEntry& h = entry(0);
+  const double t = tickTime(tick_);
+  if (t < h.ssp_start_s || t >= h.ssp_end_s) return false;
+  step = h.step;
+  support = h.support;
+  time_remaining_s = h.ssp_end_s - t;
+  return true;
+}
+
+bool WalkingPatternGenerator::shiftCurrentLanding(const Eigen::Vector2d& delta_xy, double min_remaining_s,
+                                                  double max_duration_s) noexcept {
+  if (!initialised_ || count_ == 0 || head_landed_ || !delta_xy.allFinite()) return false;
+  StepEntry& h = entryAt(0);
+  const double t = tickTime(tick_);
+  if (t < h.ssp_start_s || t >= h.ssp_end_s) return false;
+  const Eigen::Vector2d landing = h.step.touchdown.position_world.head<2>() + delta_xy;
+  if (!h.swing.retarget(t - h.ssp_start_s, landing, min_remaining_s, max_duration_s)) return false;
+  moveHeadLanding(delta_xy);
+  refillPreview();
+  return true;
+}
+
+bool WalkingPatternGenerator::touchdownNow(const Eigen::Vector2d& landing_xy, Eigen::Vector2d* landing_shift_xy) noexcept {
+  if (!initialised_ || count_ == 0 || head_landed_ || !landing_xy.allFinite()) return false;
+  StepEntry& h = entryAt(0);
+  const double t = tickTime(tick_);
+  if (t < h.ssp_start_s || t >= h.ssp_end_s) return false;
+  const Eigen::Vector2d delta_xy = landing_xy - h.step.touchdown.position_world.head<2>();
+  moveHeadLanding(delta_xy);
+  if (landing_shift_xy) *landing_shift_xy = delta_xy;
+  // The walk goes on from here: this step's DSP and every later step come earlier by the
+  // swing time left.
+  const double early = h.ssp_end_s - t;
+  h.ssp_end_s = t;
+  h.settle_end_s -= early;
+  for (int i = 1; i < count_; ++i) {
+    StepEntry& e = entryAt(i);
+    e.dsp_start_s -= early;
+    e.ssp_start_s -= early;
+    e.ssp_end_s -= early;
+    e.settle_end_s -= early;
+  }
+  refillPreview();
+  return true;
+}
+
+void WalkingPatternGenerator::moveHeadLanding(const Eigen::Vector2d& delta_xy) noexcept {
+  StepEntry& h = entryAt(0);
+  const Eigen::Vector2d landing = h.step.touchdown.position_world.head<2>() + delta_xy;
+  const Eigen::Vector2d old_rest = h.zmp_rest_world;
+  h.step.touchdown.position_world.head<2>() = landing;
+  h.zmp_rest_world = 0.5 * (landing + h.zmp_support_world);
+  // Every later step moves with the landing; only what refers to the current support foot
+  // stays: the next step's lift-off (that foot) and the start of its DSP when it starts
+  // from the support foot's ZMP.
+  bool other_side_moved = false;
+  for (int i = 1; i < count_; ++i) {
+    StepEntry& e = entryAt(i);
+    FootPose liftoff = e.swing.liftoff();
+    if (i >= 2) liftoff.position_world.head<2>() += delta_xy;
+    e.step.touchdown.position_world.head<2>() += delta_xy;
+    e.support.position_world.head<2>() += delta_xy;
+    if (i >= 2) {
+      e.zmp_start_world += delta_xy;
+    } else if (e.zmp_start_world == old_rest) {
+      e.zmp_start_world = h.zmp_rest_world;  // a pause at the middle of the feet first
+    }
+    e.zmp_support_world += delta_xy;
+    e.zmp_rest_world += delta_xy;
+    e.swing.set(liftoff, e.step.touchdown, e.step.ssp_duration_s, config_.swing);
+    if (e.step.side != h.step.side) other_side_moved = true;
+  }
+  planned_feet_[static_cast<std::size_t>(index(h.step.side))].position_world.head<2>() += delta_xy;
+  if (other_side_moved)
+    planned_feet_[static_cast<std::size_t>(index(other(h.step.side)))].position_world.head<2>() += delta_xy;
+}
+
 double WalkingPatternGenerator::blend(double s) const {
   s = std::clamp(s, 0.0, 1.0);
   if (config_.dsp_interpolation == DspZmpInterpolation::Linear) return s;

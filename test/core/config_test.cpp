@@ -165,6 +165,26 @@ TEST(Config, PushesAndPlantKeysLoad) {
   EXPECT_FALSE(sim::loadSimScenario(gravel).world.plant.perturbed());
 }
 
+TEST(Config, StepAdjustmentKeysLoadAndAreOffByDefault) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  EXPECT_FALSE(sim::loadSimScenario(gravel).controller.step_adjustment.enabled);
+  const sim::SimScenario s = sim::loadSimScenario(
+      gravel, {"controller.step_adjustment={enabled: true, max_forward_m: 0.2, min_step_width_m: 0.12, "
+               "early_touchdown: false, swing_retarget_s: 0.3, ankle_margin_m: 0.02}"});
+  const StepAdjustmentConfig& a = s.controller.step_adjustment;
+  EXPECT_TRUE(a.enabled);
+  EXPECT_DOUBLE_EQ(a.max_forward_m, 0.2);
+  EXPECT_DOUBLE_EQ(a.min_step_width_m, 0.12);
+  EXPECT_FALSE(a.early_touchdown);
+  EXPECT_DOUBLE_EQ(a.swing_retarget_s, 0.3);
+  EXPECT_DOUBLE_EQ(a.ankle_margin_m, 0.02);
+  EXPECT_DOUBLE_EQ(a.max_backward_m, StepAdjustmentConfig{}.max_backward_m);
+  std::string msg = errorWith(gravel, {"controller.step_adjustment.max_forward_m=-1"});
+  EXPECT_TRUE(contains(msg, "max_forward_m")) << msg;
+  msg = errorWith(gravel, {"controller.step_adjustment.deadband_x_m=0.03"});
+  EXPECT_TRUE(contains(msg, "unknown key")) << msg;
+}
+
 TEST(Config, BadPushesAndPlantKeysAreNamed) {
   const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
   std::string msg = errorWith(gravel, {"disturbances.pushes=[{at_s: 1, at: {step: 1}, impulse_Ns: [1, 0, 0]}]"});

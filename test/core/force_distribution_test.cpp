@@ -18,6 +18,7 @@ namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
+namespace g2 = geometry2d;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kHl = 0.112;
@@ -370,6 +371,69 @@ DistributionInput sideBySide(const Vector2d& zmp) {
   in.omega_sq = kOmegaSq;
   in.mass_kg = kMass;
   return in;
+}
+
+// Whole hull (not the paper's): over random stances the same equilibrium, CoPs in their
+// soles, a feasible ZMP never farther from the control ZMP than the paper's, and the
+// control ZMP kept whenever it is in the soles' hull (parallel feet).
+TEST(ForceDistribution, WholeHullKeepsEquilibriumAndReachesFurther) {
+  ForceDistributionConfig config;
+  config.sole_half_length_m = kHl;
+  config.sole_half_width_m = kHw;
+  config.gravity_mps2 = kG;
+  const ForceDistributor paper(config);
+  config.whole_hull = true;
+  const ForceDistributor whole(config);
+  std::mt19937 rng(20261217);
+  int kept_outside_reduced = 0;
+  for (int k = 0; k < 3000; ++k) {
+    DistributionInput in = randomStance(rng, StancePhase::DoubleSupport);
+    if (k % 2 == 0) in.feet[R].yaw_rad = in.feet[L].yaw_rad;  // parallel feet half the time
+    const DistributionOutput a = paper.distribute(in);
+    const DistributionOutput b = whole.distribute(in);
+    if (b.flags & kCoincidentFeet) continue;
+    expectEquilibrium(in, b, "whole hull");
+    const double da = (a.zmp_feasible_world - in.zmp_control_world).norm();
+    const double db = (b.zmp_feasible_world - in.zmp_control_world).norm();
+    if (in.feet[R].yaw_rad == in.feet[L].yaw_rad) {
+      // Parallel soles: the area is their whole hull, a superset of the paper's.
+      EXPECT_LE(db, da + 1e-9) << k;
+      const g2::ConvexPolygon hull = g2::convexHull(
+          g2::makeRectangle(in.feet[L].center_world, in.feet[L].yaw_rad, kHl, kHw),
+          g2::makeRectangle(in.feet[R].center_world, in.feet[R].yaw_rad, kHl, kHw));
+      if (g2::contains(hull, in.zmp_control_world, -1e-9)) {
+        EXPECT_LT(db, 1e-9) << k;
+        if (da > 1e-6) ++kept_outside_reduced;
+      }
+    }
+  }
+  EXPECT_GT(kept_outside_reduced, 10);  // the case it is for does occur in the sample
+}
+
+// A foot 25 cm ahead and 12 cm aside (a step adjusted forward): a ZMP beside the back
+// foot's toe, in the soles' hull but outside the paper's reduced hull, is kept, with the
+// weight shared and both CoPs inside their soles.
+TEST(ForceDistribution, WholeHullHoldsAZmpBesideADiagonalStance) {
+  ForceDistributionConfig config;
+  config.sole_half_length_m = kHl;
+  config.sole_half_width_m = kHw;
+  config.gravity_mps2 = kG;
+  DistributionInput in;
+  in.phase = StancePhase::DoubleSupport;
+  in.feet[R].center_world = {0.067, -0.08};
+  in.feet[L].center_world = {0.317, 0.04};
+  in.zmp_control_world = {0.20, -0.125};
+  in.com_pos_world = {0.2, -0.08, 0.83};
+  in.omega_sq = kOmegaSq;
+  in.mass_kg = kMass;
+  const DistributionOutput paper = ForceDistributor(config).distribute(in);
+  EXPECT_GT((paper.zmp_feasible_world - in.zmp_control_world).norm(), 0.02);
+  config.whole_hull = true;
+  const DistributionOutput whole = ForceDistributor(config).distribute(in);
+  expectEquilibrium(in, whole, "diagonal");
+  EXPECT_LT((whole.zmp_feasible_world - in.zmp_control_world).norm(), 1e-12);
+  EXPECT_GT(whole.feet[L].weight_ratio, 0.05);
+  EXPECT_GT(whole.feet[R].weight_ratio, 0.05);
 }
 
 TEST(ForceDistribution, NominalStanceSplitsHalfAndHalfAtFootCentres) {

@@ -194,5 +194,52 @@ TEST(QuinticBlend, IsMonotoneFromZeroToOneWithFlatEnds) {
   EXPECT_NEAR(quinticBlend(0.5).dds, 0.0, 1e-12);  // symmetric: inflection at the middle
 }
 
+// Step adjustment: a re-target mid-swing keeps position, velocity and acceleration
+// continuous, lands exactly on the new point at rest, and within max_duration_s when given.
+TEST(SwingTrajectory, RetargetIsC2AndLandsOnTheNewPointAtRest) {
+  const SwingCase c;
+  for (double max_duration : {0.0, 0.15}) {
+    SwingTrajectory swing;
+    ASSERT_TRUE(swing.set(c.liftoff, c.touchdown, c.duration, SwingTrajectoryConfig{}));
+    const double t0 = 0.3 * c.duration;
+    const SwingSample before = swing.evaluate(t0);
+    const Eigen::Vector2d target = c.touchdown.position_world.head<2>() + Eigen::Vector2d(0.12, -0.05);
+    ASSERT_TRUE(swing.retarget(t0, target, 0.05, max_duration));
+    const SwingSample after = swing.evaluate(t0);
+    EXPECT_LT((after.position_world - before.position_world).norm(), 1e-12);
+    EXPECT_LT((after.velocity_world - before.velocity_world).norm(), 1e-12);
+    EXPECT_LT((after.acceleration_world - before.acceleration_world).norm(), 1e-9);
+    // A second re-target from the corrected motion is continuous as well.
+    const double t1 = 0.5 * c.duration;
+    const SwingSample mid = swing.evaluate(t1);
+    ASSERT_TRUE(swing.retarget(t1, target + Eigen::Vector2d(0.03, 0.0), 0.05, max_duration));
+    const SwingSample mid2 = swing.evaluate(t1);
+    EXPECT_LT((mid2.position_world - mid.position_world).norm(), 1e-12);
+    EXPECT_LT((mid2.velocity_world - mid.velocity_world).norm(), 1e-12);
+    EXPECT_LT((mid2.acceleration_world - mid.acceleration_world).norm(), 1e-9);
+    const SwingSample end = swing.evaluate(c.duration);
+    const Eigen::Vector2d final_target = target + Eigen::Vector2d(0.03, 0.0);
+    EXPECT_LT((end.position_world.head<2>() - final_target).norm(), 1e-12);
+    EXPECT_LT(end.velocity_world.norm(), 1e-9);
+    EXPECT_EQ(swing.touchdown().position_world.head<2>(), final_target);
+    // With a duration bound the horizontal motion is there by t1 + max_duration.
+    if (max_duration > 0.0) {
+      const SwingSample there = swing.evaluate(t1 + max_duration + 1e-9);
+      EXPECT_LT((there.position_world.head<2>() - final_target).norm(), 1e-9);
+      EXPECT_LT(there.velocity_world.head<2>().norm(), 1e-6);
+    }
+  }
+}
+
+TEST(SwingTrajectory, RetargetRefusesTooLateOrNonFinite) {
+  const SwingCase c;
+  SwingTrajectory swing;
+  ASSERT_TRUE(swing.set(c.liftoff, c.touchdown, c.duration, SwingTrajectoryConfig{}));
+  const Eigen::Vector2d target = c.touchdown.position_world.head<2>() + Eigen::Vector2d(0.1, 0.0);
+  EXPECT_FALSE(swing.retarget(c.duration - 0.01, target, 0.05));
+  EXPECT_FALSE(swing.retarget(0.2, Eigen::Vector2d(std::nan(""), 0.0), 0.05));
+  EXPECT_EQ(swing.evaluate(c.duration).position_world, c.touchdown.position_world);
+}
+
 }  // namespace
 }  // namespace softwalk

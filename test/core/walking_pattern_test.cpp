@@ -814,5 +814,102 @@ TEST(WalkingPattern, TurningStepsKeepYawContinuousAcrossPi) {
     EXPECT_TRUE(sameYaw(refs.back().feet[i].pose.yaw_rad, frame.yaw + 0.2, 1e-12));
 }
 
+// Step adjustment: the landing of the swing under way moves, and every later step with
+// it, so the walk ends where the plan shifted by the same amount ends.
+TEST(WalkingPattern, ShiftingTheLandingMovesTheRestOfTheWalkWithIt) {
+  const WalkingPatternConfig config;
+  const InitialStance stance = halfSittingStance(kOriginFrame);
+  const FootstepPlan plan = makeFootstepPlan(stance, paperWalk());
+  WalkingPatternGenerator wpg;
+  wpg.init(config, stance);
+  ASSERT_EQ(wpg.appendFootsteps(plan.steps), 4);
+  const Eigen::Vector2d delta(0.08, 0.03);
+  Footstep step;
+  FootPose support;
+  double remaining = 0.0;
+  EXPECT_FALSE(wpg.shiftCurrentLanding(delta, 0.1));  // no swing yet
+  bool shifted = false;
+  int swing_index = -1;
+  Eigen::Vector2d landed = Eigen::Vector2d::Zero();
+  std::vector<WalkingReference> refs;
+  for (int k = 0; k < 6000; ++k) {
+    if (!shifted && wpg.currentSwing(step, support, remaining) && step.side == plan.steps[1].side &&
+        remaining < 0.5) {
+      ASSERT_TRUE(wpg.shiftCurrentLanding(delta, 0.1));
+      shifted = true;
+      swing_index = static_cast<int>(index(step.side));
+    }
+    refs.push_back(wpg.update());
+    if (shifted && !refs.back().swinging && landed.isZero())
+      landed = refs.back().feet[static_cast<std::size_t>(swing_index)].pose.position_world.head<2>();
+  }
+  ASSERT_TRUE(shifted);
+  EXPECT_LT((landed - (plan.steps[1].touchdown.position_world.head<2>() + delta)).norm(), 1e-12);
+  for (Side side : kSides) {
+    const FootPose& last = plan.steps[side == plan.steps[3].side ? 3 : 2].touchdown;
+    EXPECT_LT((wpg.plannedFinalFeet()[static_cast<std::size_t>(index(side))].position_world.head<2>() -
+               (last.position_world.head<2>() + delta)).norm(), 1e-12);
+  }
+  EXPECT_TRUE(refs.back().finished);
+  const Eigen::Vector2d mid_end = 0.5 * (plan.steps[2].touchdown.position_world.head<2>() +
+                                         plan.steps[3].touchdown.position_world.head<2>()) + delta;
+  EXPECT_LT((refs.back().com_pos_world.head<2>() - mid_end).norm(), 2e-3);
+  expectContinuous(refs, config.dt_s);
+}
+
+// Early touch-down: the swing ends at the next tick where the foot was found, and the
+// rest of the walk comes earlier by the swing time left.
+TEST(WalkingPattern, AnEarlyTouchdownEndsTheSwingAndBringsTheWalkForward) {
+  const WalkingPatternConfig config;
+  const InitialStance stance = halfSittingStance(kOriginFrame);
+  const FootstepPlan plan = makeFootstepPlan(stance, paperWalk());
+  WalkingPatternGenerator early, nominal;
+  early.init(config, stance);
+  nominal.init(config, stance);
+  early.appendFootsteps(plan.steps);
+  nominal.appendFootsteps(plan.steps);
+  auto lastSwingStart = [](WalkingPatternGenerator& wpg, double remaining_at_cut, Eigen::Vector2d found,
+                           double* cut_time, Eigen::Vector2d* landed) {
+    double last_start = -1.0;
+    bool was_swinging = false, cut = false;
+    Footstep step;
+    FootPose support;
+    double remaining = 0.0;
+    for (int k = 0; k < 6000; ++k) {
+      if (!cut && remaining_at_cut > 0.0 && wpg.currentSwing(step, support, remaining) && step.side == Side::Left &&
+          remaining <= remaining_at_cut) {
+        *cut_time = wpg.nextTime();
+        Eigen::Vector2d shift;
+        EXPECT_TRUE(wpg.touchdownNow(found, &shift));
+        EXPECT_LT((shift - (found - step.touchdown.position_world.head<2>())).norm(), 1e-12);
+        cut = true;
+      }
+      const WalkingReference& r = wpg.update();
+      if (cut && landed->isZero()) {
+        EXPECT_FALSE(r.swinging);
+        EXPECT_EQ(r.phase, StancePhase::DoubleSupport);
+        *landed = r.feet[static_cast<std::size_t>(index(Side::Left))].pose.position_world.head<2>();
+      }
+      if (r.swinging && !was_swinging) last_start = r.time_s;
+      was_swinging = r.swinging;
+    }
+    return last_start;
+  };
+  ASSERT_EQ(plan.steps[1].side, Side::Left);
+  const Eigen::Vector2d found = plan.steps[1].touchdown.position_world.head<2>() + Eigen::Vector2d(-0.02, 0.01);
+  double cut_time = 0.0, unused = 0.0;
+  Eigen::Vector2d landed = Eigen::Vector2d::Zero(), none = Eigen::Vector2d::Zero();
+  const double early_last = lastSwingStart(early, 0.3, found, &cut_time, &landed);
+  const double nominal_last = lastSwingStart(nominal, 0.0, found, &unused, &none);
+  EXPECT_LT((landed - found).norm(), 1e-12);
+  // The cut came 0.3 s (to a tick) before the planned touch-down: the last swing too.
+  EXPECT_NEAR(nominal_last - early_last, 0.3, config.dt_s + 1e-9);
+  Footstep step;
+  FootPose support;
+  double remaining = 0.0;
+  EXPECT_FALSE(early.currentSwing(step, support, remaining));
+  EXPECT_FALSE(early.touchdownNow(found));  // no swing under way
+}
+
 }  // namespace
 }  // namespace softwalk

@@ -30,6 +30,7 @@
 #include "softwalk/kinematics.hpp"
 #include "softwalk/robot_description.hpp"
 #include "softwalk/stabilizer.hpp"
+#include "softwalk/step_adjustment.hpp"
 #include "softwalk/support_area.hpp"
 #include "softwalk/walking_pattern.hpp"
 #include "softwalk/whole_body_ik.hpp"
@@ -86,6 +87,7 @@ struct ControllerConfig {
   WholeBodyIkConfig ik;
   EstimatorConfig estimator;
   SafetyConfig safety;
+  StepAdjustmentConfig step_adjustment;  ///< off by default (step_adjustment.hpp)
   WalkPlan walk;
   /// Identified ZMP lag per axis (softwalk-identify), replacing stabilizer.zmp_com's
   /// zmp_lag_s on that axis when set [s].
@@ -114,6 +116,11 @@ struct ControllerTelemetry {
   /// world ground plane [m] (support_area.hpp). The safety check of the tick used the
   /// previous tick's reference phase instead: it runs before the WPG's update.
   geometry2d::ConvexPolygon support_world;
+  /// Step adjustment: how far the landing of the swing under way was moved from the plan
+  /// (world x, y) [m]; zero when none.
+  Eigen::Vector2d step_adjustment_world = Eigen::Vector2d::Zero();
+  int steps_adjusted = 0;   ///< swings whose landing step adjustment moved, since init
+  int early_touchdowns = 0;  ///< swings ended by an early touch-down, since init
   SupportBox support_box_world;  ///< the same rectangles' axis-aligned bounding box
 };
 
@@ -217,6 +224,9 @@ class Controller {
   WholeBodyIk ik_;
   FootstepPlan walk_plan_local_;
   int next_step_ = 0;         ///< next footstep of the plan to stream into the WPG
+  /// Step adjustment of the swing under way: the landing's offset from the plan applied.
+  Eigen::Vector2d step_offset_applied_ = Eigen::Vector2d::Zero();
+  void adjustStep(const EstimatorOutput& est) noexcept;
 
   Eigen::VectorXd q_start_;
   Eigen::VectorXd q_target_;

@@ -47,6 +47,17 @@
 //   P_zmp^s is in the reduced hull). It equals the paper's solution whenever the paper's
 //   CoPs are inside the feet, and satisfies the ZMP equations exactly in every case.
 //
+// Whole hull (config whole_hull, not the paper's): the reduced hull leaves out the two
+//   triangles beside the line of the feet. Feet side by side lose little; a foot that
+//   landed far ahead or behind (step adjustment) leaves the DCM in such a triangle, and the
+//   paper's projection then moves the ZMP onto the other foot and away from the DCM. With
+//   K the CoP offsets both soles can take about their centres (their rectangles about the
+//   origin, intersected: the sole for parallel feet), the area is hull(P_R + K, P_L + K)
+//   and every P in it is t CoP_L + (1 - t) CoP_R with both CoPs at the same offset
+//   P - (P_R + t (P_L - P_R)) in K; the weights t that allow it form an interval, and t is
+//   eq. (12)'s split clamped to it. The ZMP equations hold exactly; (12)'s split holds
+//   wherever the interval contains it (always for feet side by side).
+//
 // Net force, eq. (11): F = M [w^2 (x_com - x_zmp), w^2 (y_com - y_zmp), g], evaluated at
 //   the feasible ZMP P_zmp^s: that is the ZMP the contacts will actually produce, and with
 //   it the force line passes through the COM (F_xy / F_z = (com - zmp) w^2 / g), so the
@@ -143,6 +154,10 @@ struct ForceDistributionConfig {
   double gravity_mps2 = 9.81;
   /// Below this distance between foot centres, DSP is handled as coincident feet [m].
   double min_foot_distance_m = 1e-4;
+  /// DSP area: false (the paper) the reduced hull and the caps beyond (L), (R); true the
+  /// whole hull of the soles (for parallel soles; of their common rectangle otherwise),
+  /// see "Whole hull" above.
+  bool whole_hull = false;
 
   static ForceDistributionConfig fromSole(const SoleGeometry& sole, double margin_m);
 };

@@ -54,6 +54,17 @@ class SwingTrajectory {
   /// rest before, the touch-down pose at rest after.
   SwingSample evaluate(double time_since_liftoff_s) const noexcept;
 
+  /// Moves the touch-down position (x, y) during the swing (step adjustment): from
+  /// `time_since_liftoff_s` on, the horizontal motion is a quintic that starts with the
+  /// current motion's position, velocity and acceleration (the foot's motion stays C2) and
+  /// reaches new_touchdown_xy at rest when the horizontal motion ends, or `max_duration_s`
+  /// from now if that is sooner and positive (after a push the robot tips onto the swing
+  /// foot early). False (nothing changed) if a value is not finite or less than
+  /// `min_remaining_s` of the horizontal motion is left. Samples before
+  /// `time_since_liftoff_s` are not kept.
+  bool retarget(double time_since_liftoff_s, const Eigen::Vector2d& new_touchdown_xy,
+                double min_remaining_s, double max_duration_s = 0.0) noexcept;
+
   double duration() const { return duration_s_; }
   const FootPose& liftoff() const { return liftoff_; }
   const FootPose& touchdown() const { return touchdown_; }
@@ -72,6 +83,14 @@ class SwingTrajectory {
   double horizontal_start_s_ = 0.0;
   double horizontal_duration_s_ = 1.0;
   double apex_z_ = 0.0;
+  // retarget(): the horizontal motion from correction_start_s_, a quintic per axis in
+  // tau = t - correction_start_s_, at rest at correction_end_ from correction_end_s_ on.
+  bool corrected_ = false;
+  double correction_start_s_ = 0.0;
+  double correction_end_s_ = 0.0;
+  Eigen::Matrix<double, 2, 6> correction_coeffs_ = Eigen::Matrix<double, 2, 6>::Zero();
+  Eigen::Vector2d correction_end_ = Eigen::Vector2d::Zero();
+  void retargeted(double t, Eigen::Vector2d& p, Eigen::Vector2d& v, Eigen::Vector2d& acc) const noexcept;
 };
 
 /// The quintic blend s(u) = 10u^3 - 15u^4 + 6u^5 and its first two derivatives in u, for u

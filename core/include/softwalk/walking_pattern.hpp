@@ -157,6 +157,30 @@ class WalkingPatternGenerator {
   /// Appends in order; stops at the first refused step. Returns how many were queued.
   int appendFootsteps(const std::vector<Footstep>& steps) noexcept;
 
+  /// Step adjustment: moves the landing (x, y) of the step whose swing is under way by
+  /// `delta_xy` and every later queued step with it (the walk's shape kept). The swing
+  /// foot is re-targeted from its current motion (SwingTrajectory::retarget, within
+  /// `max_duration_s` when positive), the ZMP
+  /// references follow and the preview is refilled. False (nothing changed) when no swing
+  /// is under way at the next tick, less than `min_remaining_s` of it is left, a value is
+  /// not finite, or before init().
+  bool shiftCurrentLanding(const Eigen::Vector2d& delta_xy, double min_remaining_s,
+                           double max_duration_s = 0.0) noexcept;
+  /// Early touch-down (the swing foot found the ground before its time): the swing under
+  /// way ends at the next tick, the foot landing at `landing_xy` (where it was found; the
+  /// plan's height and heading); every later step moves with the landing, as in
+  /// shiftCurrentLanding(), and comes earlier by the swing time left; the landing's move
+  /// goes to `landing_shift_xy` if given. False (nothing changed) when no swing is under
+  /// way at the next tick, a value is not finite, or before init().
+  bool touchdownNow(const Eigen::Vector2d& landing_xy, Eigen::Vector2d* landing_shift_xy = nullptr) noexcept;
+  /// Moves the cart-table's COM state (x, y position and velocity; the acceleration kept)
+  /// to `com_world`, `com_vel_world`: after a push, the reference walk restarts from where
+  /// the robot is instead of pulling it back to where it was. False if not finite.
+  bool resyncCom(const Eigen::Vector2d& com_world, const Eigen::Vector2d& com_vel_world) noexcept;
+  /// The swing under way at the next tick: its step, the support foot's pose and the time
+  /// until touch-down. False when none is.
+  bool currentSwing(Footstep& step, FootPose& support, double& time_remaining_s) const noexcept;
+
   /// The reference at the current tick, then advances one tick. Before init(): a
   /// default-constructed reference.
   const WalkingReference& update() noexcept;
@@ -193,6 +217,9 @@ class WalkingPatternGenerator {
   };
 
   const StepEntry& entry(int queue_offset) const;
+  StepEntry& entryAt(int queue_offset);
+  /// Moves the head step's landing by delta_xy and every later queued step with it.
+  void moveHeadLanding(const Eigen::Vector2d& delta_xy) noexcept;
   double tickTime(std::int64_t tick) const;
   double blend(double s) const;
   /// ZMP reference at time t; `cursor` (a queue offset, monotone in t) speeds up the

@@ -191,7 +191,27 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   }
   auto distribution = controller.optionalChild("distribution");
   cc.stabilizer.distribution.sole_margin_m = distribution.getDouble("sole_margin_m", 0.005, 0.0, 0.05);
+  cc.stabilizer.distribution.whole_hull = distribution.getBool("whole_hull", false);
   distribution.finish();
+  auto step = controller.optionalChild("step_adjustment");
+  StepAdjustmentConfig& sa = cc.step_adjustment;
+  sa.enabled = step.getBool("enabled", sa.enabled);
+  sa.ankle_margin_m = step.getDouble("ankle_margin_m", sa.ankle_margin_m, 0.0, 0.1);
+  sa.max_forward_m = step.getDouble("max_forward_m", sa.max_forward_m, 0.0, 1.0);
+  sa.max_backward_m = step.getDouble("max_backward_m", sa.max_backward_m, 0.0, 1.0);
+  sa.max_outward_m = step.getDouble("max_outward_m", sa.max_outward_m, 0.0, 1.0);
+  sa.max_inward_m = step.getDouble("max_inward_m", sa.max_inward_m, 0.0, 1.0);
+  sa.min_step_width_m = step.getDouble("min_step_width_m", sa.min_step_width_m, 0.0, 1.0);
+  sa.capture_inward = step.getBool("capture_inward", sa.capture_inward);
+  sa.capture_margin_m = step.getDouble("capture_margin_m", sa.capture_margin_m, 0.0, 0.2);
+  sa.freeze_before_touchdown_s = step.getDouble("freeze_before_touchdown_s", sa.freeze_before_touchdown_s, 0.0, 5.0);
+  sa.min_change_m = step.getDouble("min_change_m", sa.min_change_m, 0.0, 0.1);
+  sa.swing_retarget_s = step.getDouble("swing_retarget_s", sa.swing_retarget_s, 0.0, 5.0);
+  sa.resync_com = step.getBool("resync_com", sa.resync_com);
+  sa.early_touchdown = step.getBool("early_touchdown", sa.early_touchdown);
+  sa.early_touchdown_min_progress =
+      step.getDouble("early_touchdown_min_progress", sa.early_touchdown_min_progress, 0.0, 1.0);
+  step.finish();
   auto safety = controller.optionalChild("safety");
   cc.safety.max_tilt_deg = safety.getDouble("max_tilt_deg", 25.0, 1.0, 90.0);
   cc.safety.com_support_margin_m = safety.getDouble("com_support_margin_m", 0.08, 0.0, 1.0);

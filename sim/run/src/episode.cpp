@@ -191,6 +191,10 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   if (!controller.wholeBodyIk().closedFormLegs())
     summary.set("ik_closed_form_unavailable", controller.wholeBodyIk().closedFormUnavailableReason());
   summary.set("zmp_outside_support_s", r.metrics.zmp_outside_ticks * dt);
+  if (controller.config().step_adjustment.enabled) {
+    summary.set("steps_adjusted", static_cast<long long>(tel.steps_adjusted));
+    summary.set("early_touchdowns", static_cast<long long>(tel.early_touchdowns));
+  }
   summary.set("stabilizer", controller.config().stabilizer_enabled);
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
