@@ -110,21 +110,8 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   s.robot_path = robot_path;
   // Corrections of the robot itself (controller and simulator alike), unlike plant:.
   auto com_offsets = root.optionalChild("robot_com_offset_m");
-  for (const std::string& link : com_offsets.keys()) {
-    const std::vector<YAML::Node> v = com_offsets.getList(link);
-    std::array<double, 3> offset{};
-    bool ok = v.size() == 3;
-    for (size_t i = 0; ok && i < 3; ++i) {
-      try {
-        offset[i] = v[i].as<double>();
-      } catch (const YAML::Exception&) {
-        ok = false;
-      }
-      ok = ok && std::abs(offset[i]) <= 1.0;
-    }
-    if (!ok) com_offsets.fail(link, "a list of 3 numbers in [-1, 1] (m, link frame)", "something else");
-    s.robot.link_com_offset_m.emplace_back(link, offset);
-  }
+  for (const std::string& link : com_offsets.keys())
+    s.robot.link_com_offset_m.emplace_back(link, com_offsets.getVector3(link, 1.0, "(m, link frame)"));
   com_offsets.finish();
   s.duration_s = root.getDouble("duration_s", 0.0, 3600.0);
 

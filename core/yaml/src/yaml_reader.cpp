@@ -312,6 +312,27 @@ std::vector<YAML::Node> YamlReader::getList(const std::string& key) {
   return out;
 }
 
+std::array<double, 3> YamlReader::getVector3(const std::string& key, double limit, const std::string& what) {
+  const std::vector<YAML::Node> nodes = getList(key);
+  std::ostringstream expected;
+  expected << "a list of 3 numbers in [" << -limit << ", " << limit << "]" << (what.empty() ? "" : " ") << what;
+  if (nodes.size() != 3) fail(key, expected.str(), std::to_string(nodes.size()) + " elements");
+  std::array<double, 3> v{};
+  for (size_t i = 0; i < 3; ++i) {
+    double x = std::nan("");
+    if (nodes[i].IsScalar()) {
+      try {
+        x = nodes[i].as<double>();
+      } catch (const YAML::Exception&) {
+      }
+    }
+    if (!(std::abs(x) <= limit))
+      fail(key, expected.str(), nodes[i].IsScalar() ? "\"" + nodes[i].Scalar() + "\"" : "a non-number");
+    v[i] = x;
+  }
+  return v;
+}
+
 YamlReader YamlReader::child(const std::string& key) {
   const YAML::Node n = at(key, true);
   if (!n.IsMap()) fail(key, "a mapping", describe(n));

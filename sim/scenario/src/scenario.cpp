@@ -76,26 +76,6 @@ class WorldKeys final : public ScenarioExtension {
   }
 
  private:
-  static std::array<double, 3> readVector3(config::YamlReader& r, const std::string& key, double limit) {
-    const std::vector<YAML::Node> nodes = r.getList(key);
-    std::array<double, 3> v{};
-    const std::string expected = "a list of 3 numbers in [" + std::to_string(-limit) + ", " + std::to_string(limit) + "]";
-    if (nodes.size() != 3) r.fail(key, expected, std::to_string(nodes.size()) + " elements");
-    for (size_t i = 0; i < 3; ++i) {
-      double x = std::numeric_limits<double>::quiet_NaN();
-      if (nodes[i].IsScalar()) {
-        try {
-          x = nodes[i].as<double>();
-        } catch (const YAML::Exception&) {
-        }
-      }
-      if (!(std::abs(x) <= limit))
-        r.fail(key, expected, nodes[i].IsScalar() ? "\"" + nodes[i].Scalar() + "\"" : "a non-number");
-      v[i] = x;
-    }
-    return v;
-  }
-
   void readPlant(config::YamlReader plant) {
     PlantOptions& p = s_.world.plant;
     p.mass_scale = plant.getDouble("mass_scale", 1.0, 0.1, 10.0);
@@ -104,7 +84,7 @@ class WorldKeys final : public ScenarioExtension {
       p.link_mass_scale.emplace_back(link, links.getDouble(link, 0.0, 100.0));
     links.finish();
     auto com = plant.optionalChild("com_offset_m");
-    for (const std::string& link : com.keys()) p.com_offset_m.emplace_back(link, readVector3(com, link, 1.0));
+    for (const std::string& link : com.keys()) p.com_offset_m.emplace_back(link, com.getVector3(link, 1.0));
     com.finish();
     p.sole_stiffness_scale = plant.getDouble("sole_stiffness_scale", 1.0, 0.01, 100.0);
     p.servo_stiffness_scale = plant.getDouble("servo_stiffness_scale", 1.0, 0.01, 100.0);
@@ -132,7 +112,7 @@ class WorldKeys final : public ScenarioExtension {
             r.fail("at", "at_s (a scenario with task.kind walk for at: {step, phase})", "a standing task");
         }
         push.body = r.getString("body", "");
-        push.impulse_Ns = readVector3(r, "impulse_Ns", 1000.0);
+        push.impulse_Ns = r.getVector3("impulse_Ns", 1000.0);
         push.duration_s = r.getDouble("duration_s", 0.1, 1e-4, 10.0);
         r.finish();
         s_.pushes.push_back(push);

@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <array>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -56,6 +57,9 @@ class YamlReader {
   /// A list of mappings (e.g. footsteps); each element reads as a YamlReader whose keys
   /// are reported as key[i].name.
   std::vector<YamlReader> getMappingList(const std::string& key);
+  /// A list of exactly 3 numbers, each in [-limit, limit] (a vector: a COM offset, an
+  /// impulse); `what` ends the expectation in the message, e.g. "(m, link frame)".
+  std::array<double, 3> getVector3(const std::string& key, double limit, const std::string& what = "");
   /// The raw elements of a list, for lists of mixed scalars and sequences (poles).
   std::vector<YAML::Node> getList(const std::string& key);
   /// A nested mapping (required or optional: an absent optional one reads as empty).
