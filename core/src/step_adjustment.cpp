@@ -68,17 +68,32 @@ Eigen::Vector2d stepAdjustment(const StepAdjustmentConfig& c, const Eigen::Vecto
   const geometry2d::ConvexPolygon support_rect =
       geometry2d::makeRectangle(Eigen::Vector2d::Zero(), 0.0, sole.half_length_m, sole.half_width_m);
   const double yaw_rel = planned.yaw_rad - support.yaw_rad;
-  auto holds = [&](double outward_try) {
-    const Eigen::Vector2d landing(planned_rel.x() + d.x(), planned_rel.y() + out * outward_try);
+  auto holds = [&](double dx, double outward_try) {
+    const Eigen::Vector2d landing(planned_rel.x() + dx, planned_rel.y() + out * outward_try);
     const geometry2d::ConvexPolygon hull = geometry2d::convexHull(
         support_rect, geometry2d::makeRectangle(landing, yaw_rel, sole.half_length_m, sole.half_width_m));
     return geometry2d::contains(hull, dcm_td, -c.capture_margin_m);
   };
+  if (c.minimal_step) {
+    // Step only as far as capture needs: nothing if the planned landing already holds the
+    // DCM (a push towards the swing side, whose foot is to land there anyway), else the
+    // smallest share of the move that does (bisection; the share is monotone in practice).
+    if (holds(0.0, std::max(0.0, outward_min))) return Eigen::Vector2d::Zero();
+    if (holds(d.x(), outward)) {
+      double lo = 0.0, hi = 1.0;
+      for (int it = 0; it < 10; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (holds(mid * d.x(), std::max(mid * outward, outward_min))) hi = mid; else lo = mid;
+      }
+      d.x() *= hi;
+      outward = std::max(hi * outward, outward_min);
+    }
+  }
   constexpr int kTries = 8;
-  if (c.capture_inward && !holds(outward)) {
+  if (c.capture_inward && !holds(d.x(), outward)) {
     for (int k = 1; k <= kTries; ++k) {
       const double o = outward + (outward_min - outward) * k / kTries;
-      if (holds(o) || k == kTries) {
+      if (holds(d.x(), o) || k == kTries) {
         outward = o;
         break;
       }

@@ -44,6 +44,7 @@ TEST(StepAdjustment, NoStepWhileTheDcmIsOnTheSole) {
 TEST(StepAdjustment, StepsWhereTheDcmWillBeAtTouchdown) {
   Case c;
   c.config.capture_inward = false;
+  c.config.minimal_step = false;
   // 2 cm beyond the ankle's reach at the toe, 0.2 s before touch-down.
   const double toe = 0.067 + c.sole.half_length_m - c.config.ankle_margin_m;
   const Eigen::Vector2d dcm(toe + 0.02, -0.075);
@@ -63,6 +64,7 @@ TEST(StepAdjustment, StepsWhereTheDcmWillBeAtTouchdown) {
 TEST(StepAdjustment, LateralStepsKeepTheLegsApartAndWithinLimits) {
   Case c;
   c.config.capture_inward = false;
+  c.config.minimal_step = false;
   // Pushed outward (to the left of a left swing): out, at most max_outward_m.
   const Eigen::Vector2d outward = c.adjust(Eigen::Vector2d(0.067, -0.08 + 0.10), 0.4);
   EXPECT_GT(outward.y(), 0.0);
@@ -87,6 +89,7 @@ TEST(StepAdjustment, LateralStepsKeepTheLegsApartAndWithinLimits) {
 TEST(StepAdjustment, AFarForwardLandingMovesInwardUntilTheDcmIsBetweenTheFeet) {
   Case c;
   const Eigen::Vector2d dcm(0.23, -0.09);
+  c.config.minimal_step = false;
   c.config.capture_inward = false;
   const Eigen::Vector2d plain = c.adjust(dcm, 0.1);
   c.config.capture_inward = true;
@@ -109,6 +112,34 @@ TEST(StepAdjustment, AFarForwardLandingMovesInwardUntilTheDcmIsBetweenTheFeet) {
           geometry2d::makeRectangle(c.planned.position_world.head<2>() + plain - c.support.position_world.head<2>(), 0.0,
                                     c.sole.half_length_m, c.sole.half_width_m)),
       dcm_td, -c.config.capture_margin_m));
+}
+
+// Minimal step: no move while the planned landing already holds the predicted DCM (a push
+// towards the swing side), and otherwise the least share of the move that does.
+TEST(StepAdjustment, AMinimalStepMovesOnlyAsFarAsCaptureNeeds) {
+  Case c;
+  c.config.capture_inward = false;
+  // Towards the swing side, just off the sole's inner edge: the left foot lands there.
+  const Eigen::Vector2d inner(0.067, -0.08 + c.sole.half_width_m + 0.005);
+  EXPECT_EQ(c.adjust(inner, 0.3), Eigen::Vector2d::Zero());
+  c.config.minimal_step = false;
+  EXPECT_GT(c.adjust(inner, 0.3).y(), 0.0);
+  // Forward beyond the toe: a shorter move than the whole offset, which still captures.
+  const Eigen::Vector2d ahead(0.067 + c.sole.half_length_m + 0.02, -0.075);
+  const Eigen::Vector2d full = c.adjust(ahead, 0.2);
+  c.config.minimal_step = true;
+  const Eigen::Vector2d least = c.adjust(ahead, 0.2);
+  EXPECT_GT(least.x(), 0.0);
+  EXPECT_LT(least.x(), full.x());
+  const double toe = c.sole.half_length_m - c.config.ankle_margin_m;
+  const Eigen::Vector2d rel = ahead - c.support.position_world.head<2>();
+  const Eigen::Vector2d dcm_td(toe + (rel.x() - toe) * std::exp(kOmega * 0.2), rel.y());
+  const geometry2d::ConvexPolygon sole0 =
+      geometry2d::makeRectangle(Eigen::Vector2d::Zero(), 0.0, c.sole.half_length_m, c.sole.half_width_m);
+  const Eigen::Vector2d landing = c.planned.position_world.head<2>() + least - c.support.position_world.head<2>();
+  EXPECT_TRUE(geometry2d::contains(
+      geometry2d::convexHull(sole0, geometry2d::makeRectangle(landing, 0.0, c.sole.half_length_m, c.sole.half_width_m)),
+      dcm_td, -c.config.capture_margin_m + 1e-3));
 }
 
 TEST(StepAdjustment, NonFiniteInputsGiveNoStepAndBadConfigsAreNamed) {

@@ -31,6 +31,9 @@ struct StepAdjustmentConfig {
   /// The DCM predicted at touch-down must lie this far inside the hull of the two soles;
   /// if it does not, the landing moves inward (down to the minimum width) [m].
   bool capture_inward = true;
+  /// Move the landing only as far as capture needs (none when the planned landing already
+  /// holds the predicted DCM in the soles' hull): false moves it by the whole DCM offset.
+  bool minimal_step = true;
   double capture_margin_m = 0.02;
   /// No change this close to touch-down (the foot is about to land) [s].
   double freeze_before_touchdown_s = 0.1;
@@ -42,7 +45,7 @@ struct StepAdjustmentConfig {
   /// COM (WalkingPatternGenerator::resyncCom): the reference walk goes on from where the
   /// push left the robot instead of the stabilizer pulling it back. Not during the swing:
   /// the DCM error against the plan is what the landing is computed from.
-  bool resync_com = true;
+  bool resync_com = false;
   /// The swing foot found loaded by the contact detector after this share of its swing has
   /// landed: the step ends there and then (WalkingPatternGenerator::touchdownNow), the walk
   /// goes on from the actual landing, earlier. After a push the robot tips onto its swing

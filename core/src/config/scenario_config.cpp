@@ -190,6 +190,7 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   sa.max_inward_m = step.getDouble("max_inward_m", sa.max_inward_m, 0.0, 1.0);
   sa.min_step_width_m = step.getDouble("min_step_width_m", sa.min_step_width_m, 0.0, 1.0);
   sa.capture_inward = step.getBool("capture_inward", sa.capture_inward);
+  sa.minimal_step = step.getBool("minimal_step", sa.minimal_step);
   sa.capture_margin_m = step.getDouble("capture_margin_m", sa.capture_margin_m, 0.0, 0.2);
   sa.freeze_before_touchdown_s = step.getDouble("freeze_before_touchdown_s", sa.freeze_before_touchdown_s, 0.0, 5.0);
   sa.min_change_m = step.getDouble("min_change_m", sa.min_change_m, 0.0, 0.1);
