@@ -288,7 +288,7 @@ void Controller::adjustStep(const EstimatorOutput& est) noexcept {
   if (!wpg_.currentSwing(step, support, remaining)) {
     // The adjusted step has landed: the reference walk goes on from where the robot is,
     // not from where the push found it (the stabilizer would pull it back there).
-    if (cfg.resync_com && step_offset_applied_.squaredNorm() > 0.0 && est.has_estimate)
+    if (cfg.resync_com && step_offset_applied_.norm() >= cfg.resync_min_shift_m && est.has_estimate)
       wpg_.resyncCom(est.com_pos_world.head<2>(), est.com_vel_world.head<2>());
     step_offset_applied_.setZero();  // between swings: the next one starts from its plan
     telemetry_.step_adjustment_world.setZero();

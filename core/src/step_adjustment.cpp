@@ -24,6 +24,7 @@ void validateStepAdjustmentConfig(const StepAdjustmentConfig& c) {
   nonneg(c.min_change_m, "min_change_m");
   nonneg(c.capture_margin_m, "capture_margin_m");
   nonneg(c.swing_retarget_s, "swing_retarget_s");
+  nonneg(c.resync_min_shift_m, "resync_min_shift_m");
   if (!(c.early_touchdown_min_progress >= 0.0 && c.early_touchdown_min_progress <= 1.0))
     throw std::invalid_argument("step_adjustment.early_touchdown_min_progress must be in [0, 1]");
 }

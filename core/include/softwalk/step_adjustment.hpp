@@ -46,6 +46,9 @@ struct StepAdjustmentConfig {
   /// push left the robot instead of the stabilizer pulling it back. Not during the swing:
   /// the DCM error against the plan is what the landing is computed from.
   bool resync_com = false;
+  /// Only after a landing moved this far from the plan (a small move, an early touch-down
+  /// a few cm off, is left to the stabilizer) [m].
+  double resync_min_shift_m = 0.05;
   /// The swing foot found loaded by the contact detector after this share of its swing has
   /// landed: the step ends there and then (WalkingPatternGenerator::touchdownNow), the walk
   /// goes on from the actual landing, earlier. After a push the robot tips onto its swing

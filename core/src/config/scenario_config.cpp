@@ -196,6 +196,7 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   sa.min_change_m = step.getDouble("min_change_m", sa.min_change_m, 0.0, 0.1);
   sa.swing_retarget_s = step.getDouble("swing_retarget_s", sa.swing_retarget_s, 0.0, 5.0);
   sa.resync_com = step.getBool("resync_com", sa.resync_com);
+  sa.resync_min_shift_m = step.getDouble("resync_min_shift_m", sa.resync_min_shift_m, 0.0, 1.0);
   sa.early_touchdown = step.getBool("early_touchdown", sa.early_touchdown);
   sa.early_touchdown_min_progress =
       step.getDouble("early_touchdown_min_progress", sa.early_touchdown_min_progress, 0.0, 1.0);
