@@ -36,5 +36,34 @@ TEST(Allocations, ControllerTickStandingAndWalking) {
   EXPECT_NE(rig.controller().state(), ControllerState::Failsafe);
 }
 
+// Step adjustment, early touch-down and the whole-hull distribution in the tick: a sole
+// shrunk for the DCM test by 6 cm (on HRP-4's 13 cm wide sole) makes every swing's DCM
+// "off the sole", so landings move, swings re-target and the walk is re-planned tick after
+// tick, all without allocating.
+TEST(Allocations, ControllerTickWithStepAdjustment) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  rig.scenario.controller.walk.parameters.num_steps = 8;
+  rig.scenario.controller.step_adjustment.enabled = true;
+  rig.scenario.controller.step_adjustment.ankle_margin_m = 0.06;
+  rig.scenario.controller.step_adjustment.resync_com = true;
+  rig.scenario.controller.step_adjustment.resync_min_shift_m = 0.0;
+  rig.scenario.controller.stabilizer.distribution.whole_hull = true;
+  ASSERT_TRUE(rig.start()) << rig.error;
+
+  std::size_t allocations = 0;
+  for (int k = 0; k < kTicks; ++k) {
+    ASSERT_EQ(rig.loop.read(), hal::HalStatus::Ok) << rig.loop.hal().lastError();
+    {
+      CountAllocations scope;
+      rig.loop.update();
+      allocations += scope.count();
+    }
+    bool serviced = true;
+    ASSERT_NE(rig.loop.write(serviced), hal::HalStatus::Error) << rig.loop.hal().lastError();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_GT(rig.controller().telemetry().steps_adjusted, 0) << "the count must cover adjusted steps";
+}
+
 }  // namespace
 }  // namespace softwalk::test
