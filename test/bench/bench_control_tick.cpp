@@ -64,12 +64,21 @@ BENCHMARK(BM_WholeBodyIK);
 void BM_WholeBodyIKClosedForm(benchmark::State& st) { runWholeBodyIk(st, true); }
 BENCHMARK(BM_WholeBodyIKClosedForm);
 
-void BM_ControlTick(benchmark::State& st) {
+void runControlTick(benchmark::State& st, bool step_adjustment) {
   test::SimRig rig("scenarios/paper_gravel.yaml");
   rig.scenario.controller.walk.parameters.num_steps = 400;  // mid-walk for the whole benchmark
   rig.scenario.controller.walk.parameters.dsp_duration_s = 0.3;
   rig.scenario.controller.walk.parameters.ssp_duration_s = 0.8;
   rig.scenario.world.terrain = sim::TerrainKind::Flat;  // soft soles on flat ground
+  if (step_adjustment) {
+    // As in the allocation test: a sole shrunk for the DCM test by 6 cm, and the whole DCM
+    // offset applied, make every swing run the capture check and move its landing, the
+    // walking pattern refilling its preview (the worst case, not a push's few ticks).
+    rig.scenario.controller.step_adjustment.enabled = true;
+    rig.scenario.controller.step_adjustment.ankle_margin_m = 0.06;
+    rig.scenario.controller.step_adjustment.minimal_step = false;
+    rig.scenario.controller.stabilizer.distribution.whole_hull = true;
+  }
   if (!rig.start()) {
     st.SkipWithError(rig.error.c_str());
     return;
@@ -87,7 +96,14 @@ void BM_ControlTick(benchmark::State& st) {
     rig.loop.write(serviced);
   }
   if (rig.controller().state() != ControllerState::Walking) st.SkipWithError("not walking any more");
+  if (step_adjustment) st.counters["steps_adjusted"] = rig.controller().telemetry().steps_adjusted;
 }
+
+void BM_ControlTick(benchmark::State& st) { runControlTick(st, false); }
 BENCHMARK(BM_ControlTick)->UseManualTime()->Iterations(4000);
+
+/// The same walk with step adjustment on and adjusting every swing, and the whole hull.
+void BM_ControlTickStepAdjustment(benchmark::State& st) { runControlTick(st, true); }
+BENCHMARK(BM_ControlTickStepAdjustment)->UseManualTime()->Iterations(4000);
 
 }  // namespace
