@@ -30,7 +30,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 cpu=$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')
 load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 echo "bench.sh: benchmarks ($reps repetitions)..." >&2
-taskset -c 0 "$bench" --benchmark_filter='BM_ForwardKinematicsAndJacobians|BM_ControlTick|BM_WholeBodyIK' \
+taskset -c 0 "$bench" --benchmark_filter='BM_ForwardKinematicsAndJacobians|BM_ControlTick/|BM_WholeBodyIK' \
   --benchmark_repetitions="$reps" --benchmark_enable_random_interleaving=true --benchmark_report_aggregates_only=true \
   --benchmark_format=json --benchmark_out="$tmp/bench.json" --benchmark_out_format=json >/dev/null
 for sc in standing paper_gravel; do
