@@ -286,8 +286,9 @@ void Controller::adjustStep(const EstimatorOutput& est) noexcept {
   FootPose support;
   double remaining = 0.0;
   if (!wpg_.currentSwing(step, support, remaining)) {
-    // The adjusted step has landed: the reference walk goes on from where the robot is,
-    // not from where the push found it (the stabilizer would pull it back there).
+    // The adjusted step has landed. With resync_com, after a move of resync_min_shift_m
+    // or more the reference walk goes on from where the robot is, not from where the
+    // push found it (the stabilizer would pull it back there).
     if (cfg.resync_com && step_offset_applied_.norm() >= cfg.resync_min_shift_m && est.has_estimate)
       wpg_.resyncCom(est.com_pos_world.head<2>(), est.com_vel_world.head<2>());
     step_offset_applied_.setZero();  // between swings: the next one starts from its plan
@@ -320,8 +321,8 @@ void Controller::adjustStep(const EstimatorOutput& est) noexcept {
   planned.position_world.head<2>() -= step_offset_applied_;
   const Eigen::Vector2d want =
       stepAdjustment(cfg, dcm, dcm_ref, w, remaining, step.side, support, planned, model_.sole);
-  // Back on the sole: the ankles take over, the landing stays where it was moved to (no
-  // step back and forth on the DCM's way in).
+  // No move wanted (the DCM back on the sole, or the landing as it is holds it): the
+  // landing stays where it was moved to, no step back and forth on the DCM's way in.
   if (want.squaredNorm() == 0.0) return;
   const Eigen::Vector2d change = want - step_offset_applied_;
   if (change.norm() < cfg.min_change_m) return;
