@@ -305,8 +305,7 @@ void Controller::adjustStep(const EstimatorOutput& est) noexcept {
     if (wpg_.touchdownNow(found, &change)) {
       step_offset_applied_ += change;
       telemetry_.step_adjustment_world = step_offset_applied_;
-      for (size_t k = static_cast<size_t>(next_step_); k < walk_plan_local_.steps.size(); ++k)
-        walk_plan_local_.steps[k].touchdown.position_world.head<2>() += change;
+      shiftUnstreamedSteps(change);
       ++telemetry_.early_touchdowns;
     }
     return;
@@ -330,9 +329,13 @@ void Controller::adjustStep(const EstimatorOutput& est) noexcept {
   if (step_offset_applied_.squaredNorm() == 0.0) ++telemetry_.steps_adjusted;
   step_offset_applied_ = want;
   telemetry_.step_adjustment_world = want;
-  // The steps not streamed yet move with the queued ones.
+  shiftUnstreamedSteps(change);
+}
+
+void Controller::shiftUnstreamedSteps(const Eigen::Vector2d& delta_xy) noexcept {
+  // The steps not streamed into the WPG yet move with the queued ones.
   for (size_t k = static_cast<size_t>(next_step_); k < walk_plan_local_.steps.size(); ++k)
-    walk_plan_local_.steps[k].touchdown.position_world.head<2>() += change;
+    walk_plan_local_.steps[k].touchdown.position_world.head<2>() += delta_xy;
 }
 
 void Controller::balance() noexcept {

@@ -176,7 +176,7 @@ const WalkingPatternGenerator::StepEntry& WalkingPatternGenerator::entry(int que
 }
 
 WalkingPatternGenerator::StepEntry& WalkingPatternGenerator::entryAt(int queue_offset) {
-  return queue_[static_cast<std::size_t>((head_ + queue_offset) % static_cast<int>(queue_.size()))];
+  return const_cast<StepEntry&>(entry(queue_offset));
 }
 
 bool WalkingPatternGenerator::resyncCom(const Eigen::Vector2d& com_world, const Eigen::Vector2d& com_vel_world) noexcept {

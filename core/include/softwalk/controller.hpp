@@ -227,6 +227,7 @@ class Controller {
   /// Step adjustment of the swing under way: the landing's offset from the plan applied.
   Eigen::Vector2d step_offset_applied_ = Eigen::Vector2d::Zero();
   void adjustStep(const EstimatorOutput& est) noexcept;
+  void shiftUnstreamedSteps(const Eigen::Vector2d& delta_xy) noexcept;
 
   Eigen::VectorXd q_start_;
   Eigen::VectorXd q_target_;
