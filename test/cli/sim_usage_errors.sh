@@ -24,7 +24,8 @@ printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {control_period: 0.005}\n' "$
 printf 'name: t\nrobot: %s\nduration_s: long\n' "$robot" > "$tmp/type.yaml"
 printf 'name: t\nrobot: %s\nduration_s: 1e9\n' "$robot" > "$tmp/range.yaml"
 printf 'name: t\nrobot: [%s\n' "$robot" > "$tmp/malformed.yaml"
-printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  pads_x: 4\n' "$robot" > "$tmp/pads.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  layout: nodes\n  pads_x: 4\n' "$robot" > "$tmp/pads.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  pads_y: 3\n' "$robot" > "$tmp/fixed_pads.yaml"
 printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {physics_step_s: 0.005}\nsoles: {kind: soft}\n' "$robot" > "$tmp/step.yaml"
 
 expect 0 "Usage|--scenario" -- --help
@@ -36,6 +37,7 @@ expect 2 "$tmp/unknown.yaml:4: timing.control_period: unknown key" -- --scenario
 expect 2 "duration_s: expected a number in \[0, 3600\], got \"long\"" -- --scenario "$tmp/type.yaml"
 expect 2 "duration_s: expected a number in \[0, 3600\], got \"1e9\"" -- --scenario "$tmp/range.yaml"
 expect 2 "$tmp/pads.yaml:[0-9]+: soles.pads_x: expected an odd count" -- --scenario "$tmp/pads.yaml"
+expect 2 "$tmp/fixed_pads.yaml:[0-9]+: soles.pads_y: expected no pad count with layout: corners_centre" -- --scenario "$tmp/fixed_pads.yaml"
 expect 2 "Euler unstable at a 0.005 s step" -- --scenario "$tmp/step.yaml"
 # --set: errors name the override; pushes and plant links are checked by name.
 standing="$config/scenarios/standing.yaml"

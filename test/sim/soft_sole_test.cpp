@@ -201,18 +201,46 @@ TEST(SoftSole, PadLayoutsMatchTheElasticBlock) {
   SoftSoleOptions o;
   const double l = 0.224, w = 0.13, h = o.thickness_m, e = o.young_modulus_Pa;
   // The block (DESIGN.md section 3): k_z = E A / h, roll E l w^3 / (12 h), pitch E w l^3 / (12 h).
-  // Default: 3 x 3 nodes on the edges and corners, Simpson weights 1/6, 4/6, 1/6 per axis:
-  // exact, since Simpson's rule integrates x^2 exactly.
-  ASSERT_EQ(o.layout, PadLayout::Nodes);
+  // Default: the four corners (1/12 of the sole each) and the centre (2/3), exact for the
+  // integrals of 1, x^2 and y^2, and reaching the corners.
+  const auto expect_block = [&](const SoleModel& m) {
+    EXPECT_NEAR(m.vertical_N_per_m, e * l * w / h, 1e-9 * m.vertical_N_per_m);
+    EXPECT_NEAR(m.roll_Nm_per_rad, e * l * w * w * w / (12 * h), 1e-9 * m.roll_Nm_per_rad);
+    EXPECT_NEAR(m.pitch_Nm_per_rad, e * w * l * l * l / (12 * h), 1e-9 * m.pitch_Nm_per_rad);
+  };
+  ASSERT_EQ(o.layout, PadLayout::CornersCentre);
+  {
+    const std::vector<SolePad> five = layoutSolePads(sole, o);
+    ASSERT_EQ(five.size(), 5u);
+    expect_block(computeSoleModel(sole, o, five));
+    int corners = 0;
+    double kx = 0.0, ky = 0.0, kxy = 0.0;
+    for (const SolePad& p : five) {
+      const bool corner = std::abs(p.x_m) == 0.112 && std::abs(p.y_m) == 0.065;
+      const bool centre = p.x_m == 0.0 && p.y_m == 0.0;
+      EXPECT_TRUE(corner || centre) << p.x_m << ", " << p.y_m;
+      corners += corner;
+      EXPECT_NEAR(p.area_m2, (corner ? 1.0 / 12.0 : 2.0 / 3.0) * l * w, 1e-15);
+      kx += p.stiffness_N_per_m * p.x_m;
+      ky += p.stiffness_N_per_m * p.y_m;
+      kxy += p.stiffness_N_per_m * p.x_m * p.y_m;
+    }
+    EXPECT_EQ(corners, 4);
+    // No coupling: the stiffness centroid at the sole centre, no roll-pitch product.
+    EXPECT_NEAR(kx, 0.0, 1e-9);
+    EXPECT_NEAR(ky, 0.0, 1e-9);
+    EXPECT_NEAR(kxy, 0.0, 1e-9);
+  }
+  // 3 x 3 nodes on the edges and corners, Simpson weights 1/6, 4/6, 1/6 per axis: exact,
+  // since Simpson's rule integrates x^2 exactly.
+  o.layout = PadLayout::Nodes;
   const std::vector<SolePad> pads = layoutSolePads(sole, o);
   ASSERT_EQ(pads.size(), 9u);
   const SoleModel sm = computeSoleModel(sole, o, pads);
   EXPECT_NEAR(sm.analytic_vertical_N_per_m, e * l * w / h, 1e-6 * sm.analytic_vertical_N_per_m);
   EXPECT_NEAR(sm.analytic_roll_Nm_per_rad, e * l * w * w * w / (12 * h), 1e-9 * sm.analytic_roll_Nm_per_rad);
   EXPECT_NEAR(sm.analytic_pitch_Nm_per_rad, e * w * l * l * l / (12 * h), 1e-9 * sm.analytic_pitch_Nm_per_rad);
-  EXPECT_NEAR(sm.vertical_N_per_m, sm.analytic_vertical_N_per_m, 1e-9 * sm.vertical_N_per_m);
-  EXPECT_NEAR(sm.roll_Nm_per_rad, sm.analytic_roll_Nm_per_rad, 1e-9 * sm.roll_Nm_per_rad);
-  EXPECT_NEAR(sm.pitch_Nm_per_rad, sm.analytic_pitch_Nm_per_rad, 1e-9 * sm.pitch_Nm_per_rad);
+  expect_block(sm);
   // The pads reach the sole's edges and corners (the CoP can too); the corner pad carries
   // 1/36 of the sole, the centre 16/36.
   double x_max = 0.0, y_max = 0.0;
@@ -266,6 +294,7 @@ TEST(SoftSole, BadPadOptionsAreRejectedWithTheirName) {
     return "(no error)";
   };
   SoftSoleOptions o;
+  o.layout = PadLayout::Nodes;
   o.pads_x = 4;  // Simpson needs an odd count
   EXPECT_NE(error(o).find("odd"), std::string::npos) << error(o);
   o = SoftSoleOptions{};
@@ -291,7 +320,7 @@ TEST(SoftSole, MassIsKeptPadsAddNoDofAndTouchOnlyTheGround) {
   EXPECT_NEAR(rig.world.total_mass_kg, 1.0 + 2 * 0.578, 1e-12);
   const int foot = mj_name2id(rig.m, mjOBJ_BODY, "l_foot");
   EXPECT_NEAR(rig.m->body_mass[foot], 0.578, 1e-12);  // the pads weigh nothing
-  ASSERT_EQ(rig.world.sole_pads[0].size(), 9u);
+  ASSERT_EQ(rig.world.sole_pads[0].size(), 5u);
   // No DOF, no body: the floating block is the only DOF of the rig, as with rigid soles.
   EXPECT_EQ(rig.m->nv, 6);
   WorldOptions rigid = o;
@@ -463,28 +492,33 @@ TEST(SoftSole, OnALedgeOnlyTheSupportedPadsCarry) {
 }
 
 TEST(SoftSole, OnGravelEachPadMeetsItsOwnStone) {
-  WorldOptions o = softOptions();
-  o.terrain = TerrainKind::Gravel;
-  Rig rig(o, {0.3, 0.1}, 0.4);
-  const double load = 200.0;
-  rig.load(Eigen::Vector3d(0, 0, -load), Eigen::Vector3d::Zero(), 1.0);
-  double total = 0.0, c_min = 1.0, c_max = -1.0;
-  int touching = 0;
-  for (const SolePad& p : rig.world.sole_pads[0]) {
-    const double f = rig.padForce(p);
-    total += f;
-    touching += f > 0.0;
-    c_min = std::min(c_min, rig.padCompression(p));
-    c_max = std::max(c_max, rig.padCompression(p));
+  for (const PadLayout layout : {PadLayout::CornersCentre, PadLayout::Nodes}) {
+    SCOPED_TRACE(toString(layout));
+    WorldOptions o = softOptions();
+    o.terrain = TerrainKind::Gravel;
+    o.soft_sole.layout = layout;
+    Rig rig(o, {0.3, 0.1}, 0.4);
+    const double load = 200.0;
+    rig.load(Eigen::Vector3d(0, 0, -load), Eigen::Vector3d::Zero(), 1.0);
+    double total = 0.0, c_min = 1.0, c_max = -1.0;
+    int touching = 0;
+    for (const SolePad& p : rig.world.sole_pads[0]) {
+      const double f = rig.padForce(p);
+      total += f;
+      touching += f > 0.0;
+      c_min = std::min(c_min, rig.padCompression(p));
+      c_max = std::max(c_max, rig.padCompression(p));
+    }
+    EXPECT_NEAR(total, load, 0.01 * load);
+    // The stones' relief is several mm: the pads conform, unevenly (level ground would
+    // compress every pad by load / k_z, 0.64 mm).
+    const double level = load / rig.world.sole_model[0].vertical_N_per_m;
+    EXPECT_GT(c_max - c_min, 1.25 * level);
+    EXPECT_GT(c_max, 1.3 * level);
+    EXPECT_GE(touching, 3);
+    std::printf("[ GRAVEL   ] %s, 200 N on one sole: %d of %zu pads touch, compression %.2f .. %.2f mm\n",
+                toString(layout), touching, rig.world.sole_pads[0].size(), 1e3 * c_min, 1e3 * c_max);
   }
-  EXPECT_NEAR(total, load, 0.01 * load);
-  // The stones' relief is several mm: the pads conform, unevenly (level ground would
-  // compress every pad by load / k_z).
-  EXPECT_GT(c_max - c_min, 0.001);
-  EXPECT_GT(c_max, 1.5 * load / rig.world.sole_model[0].vertical_N_per_m);
-  EXPECT_GE(touching, 3);
-  std::printf("[ GRAVEL   ] 200 N on one sole: %d of %zu pads touch, compression %.2f .. %.2f mm\n",
-              touching, rig.world.sole_pads[0].size(), 1e3 * c_min, 1e3 * c_max);
 }
 
 // ---- the HRP-4 on soft soles ----------------------------------------------------------

@@ -32,8 +32,16 @@ class WorldKeys final : public ScenarioExtension {
     // Rigid soles keep the default pad options (unused by a rigid foot).
     const SoleMaterialConfig& m = so_far.soles;
     const SoftSoleOptions defaults;
-    const std::string layout = soles.getChoice("layout", {"nodes", "cells"}, toString(defaults.layout));
-    const PadLayout pad_layout = layout == "cells" ? PadLayout::Cells : PadLayout::Nodes;
+    const std::string layout =
+        soles.getChoice("layout", {"nodes", "cells", "corners_centre"}, toString(defaults.layout));
+    const PadLayout pad_layout = layout == "cells"             ? PadLayout::Cells
+                                 : layout == "corners_centre" ? PadLayout::CornersCentre
+                                                              : PadLayout::Nodes;
+    if (pad_layout == PadLayout::CornersCentre)
+      for (const char* key : {"pads_x", "pads_y"})
+        if (soles.has(key))
+          soles.fail(key, "no pad count with layout: corners_centre (five pads: the corners and the centre)",
+                     "a count");
     const int pads_x = soles.getInt("pads_x", defaults.pads_x, 2, 41);
     const int pads_y = soles.getInt("pads_y", defaults.pads_y, 2, 41);
     if (pad_layout == PadLayout::Nodes) {
@@ -41,7 +49,7 @@ class WorldKeys final : public ScenarioExtension {
         soles.fail("pads_x", "an odd count in [3, 41] with layout: nodes (Simpson weights)", std::to_string(pads_x));
       if (pads_y % 2 == 0)
         soles.fail("pads_y", "an odd count in [3, 41] with layout: nodes (Simpson weights)", std::to_string(pads_y));
-    } else {
+    } else if (pad_layout == PadLayout::Cells) {
       if (pads_x > 40) soles.fail("pads_x", "a count in [2, 40] with layout: cells", std::to_string(pads_x));
       if (pads_y > 40) soles.fail("pads_y", "a count in [2, 40] with layout: cells", std::to_string(pads_y));
     }

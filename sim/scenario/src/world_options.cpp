@@ -40,6 +40,7 @@ const char* toString(PadLayout layout) {
   switch (layout) {
     case PadLayout::Cells: return "cells";
     case PadLayout::Nodes: return "nodes";
+    case PadLayout::CornersCentre: return "corners_centre";
   }
   return "unknown";
 }

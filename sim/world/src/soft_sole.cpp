@@ -89,6 +89,8 @@ void validate(const SoleGeometry& sole, const SoftSoleOptions& o) {
                                     "[3, 41] with the nodes layout (Simpson weights), got " +
                                     std::to_string(o.pads_x) + " x " + std::to_string(o.pads_y));
       break;
+    case PadLayout::CornersCentre:
+      break;
     default:
       throw std::invalid_argument("world options: soft_sole.layout is not a known layout");
   }
@@ -129,22 +131,30 @@ void axisRule(PadLayout layout, int n, double half, std::vector<double>& pos, st
 
 std::vector<SolePad> layoutSolePads(const SoleGeometry& sole, const SoftSoleOptions& options) {
   validate(sole, options);
+  const double area = 4.0 * sole.half_length_m * sole.half_width_m;
+  const auto pad = [&](double x, double y, double share) {
+    SolePad p;
+    p.x_m = x;
+    p.y_m = y;
+    p.area_m2 = share * area;
+    p.stiffness_N_per_m = options.young_modulus_Pa * p.area_m2 / options.thickness_m;
+    p.damping_Ns_per_m = options.retardation_time_s * p.stiffness_N_per_m;
+    return p;
+  };
+  if (options.layout == PadLayout::CornersCentre) {
+    // Corners c = 4 * (1/12), centre 2/3: sum of shares 1; c (l/2)^2 = l^2 / 12 and
+    // c (w/2)^2 = w^2 / 12, the rectangle's second moments; odd moments zero by symmetry.
+    const double hx = sole.half_length_m, hy = sole.half_width_m;
+    return {pad(-hx, -hy, 1.0 / 12.0), pad(-hx, hy, 1.0 / 12.0), pad(0.0, 0.0, 2.0 / 3.0),
+            pad(hx, -hy, 1.0 / 12.0), pad(hx, hy, 1.0 / 12.0)};
+  }
   std::vector<double> xs, wx, ys, wy;
   axisRule(options.layout, options.pads_x, sole.half_length_m, xs, wx);
   axisRule(options.layout, options.pads_y, sole.half_width_m, ys, wy);
-  const double area = 4.0 * sole.half_length_m * sole.half_width_m;
   std::vector<SolePad> pads;
   pads.reserve(static_cast<size_t>(options.pads_x * options.pads_y));
   for (size_t i = 0; i < xs.size(); ++i)
-    for (size_t j = 0; j < ys.size(); ++j) {
-      SolePad p;
-      p.x_m = xs[i];
-      p.y_m = ys[j];
-      p.area_m2 = wx[i] * wy[j] * area;
-      p.stiffness_N_per_m = options.young_modulus_Pa * p.area_m2 / options.thickness_m;
-      p.damping_Ns_per_m = options.retardation_time_s * p.stiffness_N_per_m;
-      pads.push_back(p);
-    }
+    for (size_t j = 0; j < ys.size(); ++j) pads.push_back(pad(xs[i], ys[j], wx[i] * wy[j]));
   return pads;
 }
 
