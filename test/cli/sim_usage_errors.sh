@@ -24,8 +24,8 @@ printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {control_period: 0.005}\n' "$
 printf 'name: t\nrobot: %s\nduration_s: long\n' "$robot" > "$tmp/type.yaml"
 printf 'name: t\nrobot: %s\nduration_s: 1e9\n' "$robot" > "$tmp/range.yaml"
 printf 'name: t\nrobot: [%s\n' "$robot" > "$tmp/malformed.yaml"
-printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  layout: nodes\n  pads_x: 4\n' "$robot" > "$tmp/pads.yaml"
-printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  pads_y: 3\n' "$robot" > "$tmp/fixed_pads.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  pads_x: 4\n' "$robot" > "$tmp/pads.yaml"
+printf 'name: t\nrobot: %s\nduration_s: 1\nsoles:\n  kind: soft\n  layout: corners_centre\n  pads_y: 3\n' "$robot" > "$tmp/fixed_pads.yaml"
 printf 'name: t\nrobot: %s\nduration_s: 1\ntiming: {physics_step_s: 0.005}\nsoles: {kind: soft}\n' "$robot" > "$tmp/step.yaml"
 
 expect 0 "Usage|--scenario" -- --help

@@ -201,18 +201,20 @@ TEST(SoftSole, PadLayoutsMatchTheElasticBlock) {
   SoftSoleOptions o;
   const double l = 0.224, w = 0.13, h = o.thickness_m, e = o.young_modulus_Pa;
   // The block (DESIGN.md section 3): k_z = E A / h, roll E l w^3 / (12 h), pitch E w l^3 / (12 h).
-  // Default: the four corners (1/12 of the sole each) and the centre (2/3), exact for the
-  // integrals of 1, x^2 and y^2, and reaching the corners.
   const auto expect_block = [&](const SoleModel& m) {
     EXPECT_NEAR(m.vertical_N_per_m, e * l * w / h, 1e-9 * m.vertical_N_per_m);
     EXPECT_NEAR(m.roll_Nm_per_rad, e * l * w * w * w / (12 * h), 1e-9 * m.roll_Nm_per_rad);
     EXPECT_NEAR(m.pitch_Nm_per_rad, e * w * l * l * l / (12 * h), 1e-9 * m.pitch_Nm_per_rad);
   };
-  ASSERT_EQ(o.layout, PadLayout::CornersCentre);
+  ASSERT_EQ(o.layout, PadLayout::Nodes);
+  // The four corners (1/12 of the sole each) and the centre (2/3): exact for the integrals
+  // of 1, x^2 and y^2, and reaching the corners.
   {
-    const std::vector<SolePad> five = layoutSolePads(sole, o);
+    SoftSoleOptions five_pads = o;
+    five_pads.layout = PadLayout::CornersCentre;
+    const std::vector<SolePad> five = layoutSolePads(sole, five_pads);
     ASSERT_EQ(five.size(), 5u);
-    expect_block(computeSoleModel(sole, o, five));
+    expect_block(computeSoleModel(sole, five_pads, five));
     int corners = 0;
     double kx = 0.0, ky = 0.0, kxy = 0.0;
     for (const SolePad& p : five) {
@@ -231,9 +233,8 @@ TEST(SoftSole, PadLayoutsMatchTheElasticBlock) {
     EXPECT_NEAR(ky, 0.0, 1e-9);
     EXPECT_NEAR(kxy, 0.0, 1e-9);
   }
-  // 3 x 3 nodes on the edges and corners, Simpson weights 1/6, 4/6, 1/6 per axis: exact,
-  // since Simpson's rule integrates x^2 exactly.
-  o.layout = PadLayout::Nodes;
+  // Default: 3 x 3 nodes on the edges and corners, Simpson weights 1/6, 4/6, 1/6 per axis:
+  // exact, since Simpson's rule integrates x^2 exactly.
   const std::vector<SolePad> pads = layoutSolePads(sole, o);
   ASSERT_EQ(pads.size(), 9u);
   const SoleModel sm = computeSoleModel(sole, o, pads);
@@ -294,7 +295,6 @@ TEST(SoftSole, BadPadOptionsAreRejectedWithTheirName) {
     return "(no error)";
   };
   SoftSoleOptions o;
-  o.layout = PadLayout::Nodes;
   o.pads_x = 4;  // Simpson needs an odd count
   EXPECT_NE(error(o).find("odd"), std::string::npos) << error(o);
   o = SoftSoleOptions{};
@@ -320,7 +320,7 @@ TEST(SoftSole, MassIsKeptPadsAddNoDofAndTouchOnlyTheGround) {
   EXPECT_NEAR(rig.world.total_mass_kg, 1.0 + 2 * 0.578, 1e-12);
   const int foot = mj_name2id(rig.m, mjOBJ_BODY, "l_foot");
   EXPECT_NEAR(rig.m->body_mass[foot], 0.578, 1e-12);  // the pads weigh nothing
-  ASSERT_EQ(rig.world.sole_pads[0].size(), 5u);
+  ASSERT_EQ(rig.world.sole_pads[0].size(), 9u);
   // No DOF, no body: the floating block is the only DOF of the rig, as with rigid soles.
   EXPECT_EQ(rig.m->nv, 6);
   WorldOptions rigid = o;
@@ -492,7 +492,7 @@ TEST(SoftSole, OnALedgeOnlyTheSupportedPadsCarry) {
 }
 
 TEST(SoftSole, OnGravelEachPadMeetsItsOwnStone) {
-  for (const PadLayout layout : {PadLayout::CornersCentre, PadLayout::Nodes}) {
+  for (const PadLayout layout : {PadLayout::Nodes, PadLayout::CornersCentre}) {
     SCOPED_TRACE(toString(layout));
     WorldOptions o = softOptions();
     o.terrain = TerrainKind::Gravel;

@@ -93,7 +93,8 @@ enum class PadLayout {
   /// smallest rule with nodes on the corners that integrates 1, x, y, x^2, y^2 and xy over
   /// the rectangle exactly: vertical, roll and pitch stiffness equal the elastic block's
   /// (as Nodes 3 x 3) and the CoP reaches the whole sole, with 5 contacts a foot instead of
-  /// 9. pads_x and pads_y are not used.
+  /// 9 (a coarser sampling of uneven ground; docs/simulation.md). pads_x and pads_y are
+  /// not used.
   CornersCentre,
 };
 const char* toString(PadLayout layout);
@@ -105,7 +106,7 @@ struct SoftSoleOptions {
   double young_modulus_Pa = 0.32e6;
   double poisson_ratio = 0.31;
   double thickness_m = 0.03;  ///< unloaded thickness h [m]
-  PadLayout layout = PadLayout::CornersCentre;
+  PadLayout layout = PadLayout::Nodes;
   int pads_x = 3;  ///< pads along the sole's x (length)
   int pads_y = 3;  ///< pads along the sole's y (width)
   /// Radius of each pad's collision sphere [m]: the scale at which a pad sees the terrain
