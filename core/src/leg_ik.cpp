@@ -370,7 +370,7 @@ bool LegIk::init(const KinematicModel& model, const std::array<int, 6>& leg_join
 }
 
 LegIkStatus LegIk::solve(const Eigen::Isometry3d& sole_in_base, const double* q_near,
-                         double* q_out) const noexcept {
+                         double* q_out, double* cos_sin_out) const noexcept {
   if (!applicable_) return LegIkStatus::NotApplicable;
   if (q_near == nullptr || q_out == nullptr || !sole_in_base.matrix().allFinite())
     return LegIkStatus::InvalidInput;
@@ -429,6 +429,14 @@ LegIkStatus LegIk::solve(const Eigen::Isometry3d& sole_in_base, const double* q_
   q_out[3] = knee_angle;
   q_out[4] = ankle0.angle;
   q_out[5] = ankle1.angle;
+  if (cos_sin_out != nullptr) {
+    const Turn knee{knee_angle, knee_c, knee_s};
+    const Turn* turns[6] = {&hip0, &hip1, &hip2, &knee, &ankle0, &ankle1};
+    for (size_t k = 0; k < 6; ++k) {
+      cos_sin_out[2 * k] = turns[k]->c;
+      cos_sin_out[2 * k + 1] = turns[k]->s;
+    }
+  }
   return LegIkStatus::Ok;
 }
 

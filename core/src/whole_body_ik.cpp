@@ -221,6 +221,7 @@ void WholeBodyIk::init(const KinematicModel& model, const RobotDescription& robo
   q_start_.setZero(nj);
   q_cur_.setZero(nj);
   q_trial_.setZero(nj);
+  leg_cos_sin_.setZero(2 * nj);
   posture_err_.setZero(nj);
   llt_ = Eigen::LLT<Eigen::MatrixXd>(nv);
   initClosedForm(robot, leg_joint, is_leg, why_not);
@@ -515,17 +516,25 @@ bool WholeBodyIk::placeLegs(const WholeBodyIkTargets& targets, const Eigen::Isom
     const std::array<int, 6>& joints = leg_joint_[k];
     double q_near[6];
     double q_leg[6];
+    double cos_sin[12];
     for (int i = 0; i < 6; ++i) q_near[i] = q_cur_[joints[static_cast<size_t>(i)]];
-    if (leg_ik_[k].solve(world_to_base * targets.sole_pose_world[k], q_near, q_leg) != LegIkStatus::Ok)
+    if (leg_ik_[k].solve(world_to_base * targets.sole_pose_world[k], q_near, q_leg, cos_sin) !=
+        LegIkStatus::Ok)
       return false;
-    for (int i = 0; i < 6; ++i) q_cur_[joints[static_cast<size_t>(i)]] = q_leg[i];
+    for (int i = 0; i < 6; ++i) {
+      const int j = joints[static_cast<size_t>(i)];
+      q_cur_[j] = q_leg[i];
+      leg_cos_sin_[2 * j] = cos_sin[2 * i];
+      leg_cos_sin_[2 * j + 1] = cos_sin[2 * i + 1];
+    }
   }
   return true;
 }
 
 void WholeBodyIk::legKinematics(const Eigen::Isometry3d& base) {
   // Forward kinematics of the two leg subtrees only (everything else is rigid with the
-  // base this tick): their frames' poses and each leg's mass-weighted COM.
+  // base this tick): their frames' poses and each leg's mass-weighted COM. The subtrees
+  // hold leg joints only (init), whose cos and sin placeLegs() has just written.
   for (size_t leg = 0; leg < 2; ++leg) {
     Eigen::Vector3d mc = Eigen::Vector3d::Zero();
     for (size_t n = leg_frames_begin_[leg]; n < leg_frames_begin_[leg + 1]; ++n) {
@@ -536,12 +545,11 @@ void WholeBodyIk::legKinematics(const Eigen::Isometry3d& base) {
       Eigen::Isometry3d& pose = leg_pose_[static_cast<size_t>(lf.slot)];
       pose = (lf.parent_slot < 0 ? base * parent : parent) * model_->framePlacement(lf.frame);
       if (lf.joint >= 0) {
-        const double angle = q_cur_[lf.joint];
         if (lf.axis >= 0) {
           // About a signed coordinate axis of the joint frame (the usual URDF case): only
           // the two other columns turn, R [.. a b ..] -> [.. c a + s b, -s a + c b ..].
-          const double c = std::cos(angle);
-          const double s = lf.axis_sign * std::sin(angle);
+          const double c = leg_cos_sin_[2 * lf.joint];
+          const double s = lf.axis_sign * leg_cos_sin_[2 * lf.joint + 1];
           const int i = (lf.axis + 1) % 3;
           const int k = (lf.axis + 2) % 3;
           const Eigen::Vector3d a = pose.linear().col(i);
@@ -550,7 +558,7 @@ void WholeBodyIk::legKinematics(const Eigen::Isometry3d& base) {
           pose.linear().col(k) = c * b - s * a;
         } else {
           pose.linear() = pose.linear() *
-                          Eigen::AngleAxisd(angle, model_->jointAxisLocal(lf.joint)).toRotationMatrix();
+                          Eigen::AngleAxisd(q_cur_[lf.joint], model_->jointAxisLocal(lf.joint)).toRotationMatrix();
         }
       }
       if (lf.mass > 0.0) mc += lf.mass * (pose * model_->frameComLocal(lf.frame));

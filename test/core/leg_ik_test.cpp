@@ -77,6 +77,7 @@ struct RoundTrip {
   double q_err = 0.0;    // worst |q - q_truth| [rad]
   double pos_err = 0.0;  // worst sole position error of FK(q) [m]
   double rot_err = 0.0;  // worst sole orientation error of FK(q) [rad]
+  double cos_sin_err = 0.0;  // worst |cos_sin_out - (cos q, sin q)|
   int solved = 0;
 };
 
@@ -104,11 +105,16 @@ RoundTrip roundTrip(const KinematicModel& model, const Leg& leg, const LegIk& ik
     for (size_t k = 0; k < 6; ++k)
       q_near[k] = truth[k] + (k == 3 ? 0.8 * min_bend / noise : 1.0) * jitter(rng);
     std::array<double, 6> q{};
-    const LegIkStatus status = ik.solve(target, q_near.data(), q.data());
+    std::array<double, 12> cos_sin{};
+    const LegIkStatus status = ik.solve(target, q_near.data(), q.data(), cos_sin.data());
     EXPECT_EQ(status, LegIkStatus::Ok) << "trial " << trial;
     if (status != LegIkStatus::Ok) continue;
     ++r.solved;
-    for (size_t k = 0; k < 6; ++k) r.q_err = std::max(r.q_err, std::abs(q[k] - truth[k]));
+    for (size_t k = 0; k < 6; ++k) {
+      r.q_err = std::max(r.q_err, std::abs(q[k] - truth[k]));
+      r.cos_sin_err = std::max({r.cos_sin_err, std::abs(cos_sin[2 * k] - std::cos(q[k])),
+                                std::abs(cos_sin[2 * k + 1] - std::sin(q[k]))});
+    }
     const Eigen::Isometry3d reached = soleInBase(model, leg, q.data(), base);
     r.pos_err = std::max(r.pos_err, (reached.translation() - target.translation()).norm());
     r.rot_err = std::max(r.rot_err, rotationAngle(reached.linear() * target.linear().transpose()));
@@ -152,6 +158,8 @@ TEST(LegIk, RoundTripsHrp4WithinTheJointLimits) {
     EXPECT_LT(r.q_err, 1e-9);
     EXPECT_LT(r.pos_err, 1e-10);
     EXPECT_LT(r.rot_err, 1e-10);
+    // The cos and sin handed out are those of the angles handed out.
+    EXPECT_LT(r.cos_sin_err, 1e-14);
   }
 }
 
@@ -435,6 +443,7 @@ TEST(LegIk, InvertsNonPlanarKneesAndRotatedPlacements) {
               r.pos_err, r.rot_err);
   EXPECT_EQ(r.solved, 500);
   EXPECT_LT(r.q_err, 1e-9);
+  EXPECT_LT(r.cos_sin_err, 1e-14);
   EXPECT_LT(r.pos_err, 1e-10);
   EXPECT_LT(r.rot_err, 1e-10);
 }

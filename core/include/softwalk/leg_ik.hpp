@@ -90,9 +90,11 @@ class LegIk {
   /// sole pose in the base frame). q_near (6 values, the current leg angles) selects the
   /// branch: the knee bent to the same side of straight as q_near's, the ankle and hip
   /// solutions nearest q_near, each angle modulo 2 pi nearest q_near. Writes q_out only
-  /// on Ok. No joint-limit check.
-  LegIkStatus solve(const Eigen::Isometry3d& sole_in_base, const double* q_near,
-                    double* q_out) const noexcept;
+  /// on Ok. No joint-limit check. cos_sin_out (if not null, 12 values, written on Ok):
+  /// cos q_k, sin q_k for k = 0..5, which the solution has on the way (a forward
+  /// kinematics of the leg needs no trigonometry).
+  LegIkStatus solve(const Eigen::Isometry3d& sole_in_base, const double* q_near, double* q_out,
+                    double* cos_sin_out = nullptr) const noexcept;
 
   /// Knee angle of the straight leg (largest hip-ankle distance), in [-pi, pi].
   double kneeStraightAngle() const { return knee_straight_; }

@@ -256,7 +256,8 @@ class WholeBodyIk {
                   const std::array<const Eigen::Isometry3d*, 2>& sole_pose,
                   const Eigen::Matrix3d& torso_orientation, const Eigen::Vector3d& com,
                   double& cost, double& cost_high);
-  /// FK of the leg subtrees at (base, q_cur_) into leg_pose_ and leg_mass_com_world_ (per leg).
+  /// FK of the leg subtrees at (base, q_cur_) into leg_pose_ and leg_mass_com_world_ (per leg);
+  /// right after placeLegs(), whose cos and sin of the leg angles it uses.
   void legKinematics(const Eigen::Isometry3d& base);
   /// The rigid rest of the body at the posture q_ref (cached while q_ref does not change).
   bool refreshUpperBody(const Eigen::VectorXd& q_ref);
@@ -304,6 +305,9 @@ class WholeBodyIk {
   Eigen::VectorXd q_start_;  ///< the input q, projected into the limits
   Eigen::VectorXd q_cur_;    ///< current iterate
   Eigen::VectorXd q_trial_;
+  /// cos, sin of each joint of q_cur_ that placeLegs() set (2 per joint; legKinematics()
+  /// reads the leg joints' from here instead of calling the trigonometry again).
+  Eigen::VectorXd leg_cos_sin_;
   Eigen::VectorXd posture_err_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
 
