@@ -672,6 +672,9 @@ HalStatus MujocoHal::writeModes(const JointCommand& desired, const ServoMode* jo
     model_->opt.disableflags = disable_flags;
     updateServoForceRanges();
     mj_forward(model_, data_);
+    // The next write()'s constraint solve is at this same state with only the command
+    // changed: this solution is a closer start than the last step's.
+    mju_copy(data_->qacc_warmstart, data_->qacc, model_->nv);
     ++stats_.forward_passes;
     stats_.iterations_sum += data_->solver_iter;
     stats_.iterations_max = std::max(stats_.iterations_max, data_->solver_iter);
