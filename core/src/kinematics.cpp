@@ -111,6 +111,38 @@ void applyLinkComOffsets(urdf::ModelInterface& model,
   }
 }
 
+void addFixedFrames(urdf::ModelInterface& model, const std::vector<FixedFrame>& frames,
+                    const std::string& what) {
+  for (const FixedFrame& f : frames) {
+    const auto parent = model.links_.find(f.link);
+    if (parent == model.links_.end() || !parent->second)
+      throw std::invalid_argument(what + ": frame " + f.name + " (" + f.source + "): no link named \"" +
+                                  f.link + "\" in the URDF");
+    const std::string joint_name = f.name + "_fixed";
+    if (model.links_.count(f.name) != 0)
+      throw std::invalid_argument(what + ": frame " + f.name + " (" + f.source +
+                                  "): the URDF already has a link of that name");
+    if (model.joints_.count(joint_name) != 0)
+      throw std::invalid_argument(what + ": frame " + f.name + " (" + f.source +
+                                  "): the URDF already has a joint named \"" + joint_name + "\"");
+    auto link = std::make_shared<urdf::Link>();
+    link->name = f.name;
+    auto joint = std::make_shared<urdf::Joint>();
+    joint->name = joint_name;
+    joint->type = urdf::Joint::FIXED;
+    joint->parent_link_name = f.link;
+    joint->child_link_name = f.name;
+    joint->parent_to_joint_origin_transform.position = urdf::Vector3(f.xyz_m[0], f.xyz_m[1], f.xyz_m[2]);
+    joint->parent_to_joint_origin_transform.rotation.setFromRPY(f.rpy_rad[0], f.rpy_rad[1], f.rpy_rad[2]);
+    link->setParent(parent->second);
+    link->parent_joint = joint;
+    parent->second->child_joints.push_back(joint);
+    parent->second->child_links.push_back(link);
+    model.links_[f.name] = link;
+    model.joints_[joint_name] = joint;
+  }
+}
+
 KinematicModel KinematicModel::build(const std::string& xml, const std::string& base_link,
                                      const std::string& source, const RobotDescription* corrections) {
   urdf::ModelInterfaceSharedPtr urdf_model;
@@ -124,7 +156,10 @@ KinematicModel KinematicModel::build(const std::string& xml, const std::string& 
     throw std::runtime_error("KinematicModel: cannot parse " + describe(source) +
                              " (urdfdom rejected it; its message is printed above)");
 
-  if (corrections) applyLinkComOffsets(*urdf_model, corrections->link_com_offset_m, "robot_com_offset_m");
+  if (corrections) {
+    applyLinkComOffsets(*urdf_model, corrections->link_com_offset_m, "robot_com_offset_m");
+    addFixedFrames(*urdf_model, corrections->fixed_frames, "robot description frames");
+  }
   const urdf::LinkConstSharedPtr root = urdf_model->getRoot();
   if (!base_link.empty()) {
     if (!urdf_model->getLink(base_link))

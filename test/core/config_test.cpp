@@ -293,5 +293,47 @@ TEST_F(ConfigFiles, RobotServoOverrideInheritsTheDefault) {
   EXPECT_DOUBLE_EQ(d.servoFor("B").kd_Nms_per_rad, 2.0);
 }
 
+// A frame may be a URDF link or an offset on one: {link, xyz_m, rpy_rad} becomes a fixed
+// frame "softwalk_<key>" that the frame names then refer to; its keys are checked by name.
+TEST_F(ConfigFiles, RobotFramesMayBeOffsetsOnLinks) {
+  const std::string urdf = kConfigDir + "/robots/hrp4/hrp4.urdf";
+  const std::string head = "name: r\nurdf: " + urdf + "\nbase_link: body\n";
+  const std::string rest =
+      "leg_joints: {left: [A, B, C, D, E, F], right: [A, B, C, D, E, F]}\n"
+      "sole: {half_length_m: 0.1, half_width_m: 0.05, friction: 0.7}\n";
+  const std::string robot = write("robot.yaml", head +
+      "frames:\n  left_sole: {link: L_FOOT_LINK, xyz_m: [0, 0, -0.038]}\n  right_sole: r_sole\n"
+      "  left_ft_sensor: {link: L_FOOT_LINK}\n  right_ft_sensor: r_ankle_ft\n"
+      "  imu: {link: body, xyz_m: [-0.03, 0, 0.1], rpy_rad: [0, 0, 3.14159]}\n  torso: torso\n" + rest);
+  const RobotDescription d = loadRobotDescription(robot);
+  ASSERT_EQ(d.fixed_frames.size(), 3u);
+  EXPECT_EQ(d.sole_frames.left, "softwalk_left_sole");
+  EXPECT_EQ(d.sole_frames.right, "r_sole");
+  EXPECT_EQ(d.ft_sensor_frames.left, "softwalk_left_ft_sensor");
+  EXPECT_EQ(d.imu_frame, "softwalk_imu");
+  EXPECT_EQ(d.fixed_frames[0].link, "L_FOOT_LINK");
+  EXPECT_DOUBLE_EQ(d.fixed_frames[0].xyz_m[2], -0.038);
+  EXPECT_DOUBLE_EQ(d.fixed_frames[1].xyz_m[2], 0.0);  // defaults: no offset, no turn
+  EXPECT_DOUBLE_EQ(d.fixed_frames[2].rpy_rad[2], 3.14159);
+  EXPECT_TRUE(contains(d.fixed_frames[2].source, "frames.imu of " + robot)) << d.fixed_frames[2].source;
+
+  const auto error = [&](const std::string& frames) {
+    try {
+      loadRobotDescription(write("bad.yaml", head + frames + rest));
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::string others = "  right_sole: r_sole\n  left_ft_sensor: l_ankle_ft\n  right_ft_sensor: r_ankle_ft\n"
+                             "  imu: imu\n  torso: torso\n";
+  std::string msg = error("frames:\n  left_sole: {xyz_m: [0, 0, 0]}\n" + others);
+  EXPECT_TRUE(contains(msg, "frames.left_sole.link: missing required key")) << msg;
+  msg = error("frames:\n  left_sole: {link: L_FOOT_LINK, xyz_m: [0, 0]}\n" + others);
+  EXPECT_TRUE(contains(msg, "frames.left_sole.xyz_m: expected a list of 3 numbers")) << msg;
+  msg = error("frames:\n  left_sole: {link: L_FOOT_LINK, rpy: [0, 0, 0]}\n" + others);
+  EXPECT_TRUE(contains(msg, "frames.left_sole.rpy: unknown key")) << msg;
+}
+
 }  // namespace
 }  // namespace softwalk

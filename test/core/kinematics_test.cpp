@@ -1,6 +1,7 @@
 // Floating-base kinematics: Jacobians against finite differences of forward kinematics,
 // COM against its definition, structural properties of FK, init-time validation.
 #include "softwalk/kinematics.hpp"
+#include "softwalk/robot_description.hpp"
 
 #include <gtest/gtest.h>
 
@@ -468,6 +469,69 @@ TEST(Hrp4Kinematics, JacobiansMatchFiniteDifferences) {
   std::mt19937 rng(37);
   for (int trial = 0; trial < 5; ++trial)
     checkJacobiansByFiniteDifferences(model, randomFarBase(rng), randomJoints(model, rng), 2e-8);
+}
+
+// Frames given as offsets on links (RobotDescription::fixed_frames) are the URDF's own
+// fixed links where they coincide: HRP-4's sole, F/T and IMU links rebuilt as offsets on
+// their parents land on the same poses, with a turn too; the model gains one frame each
+// and keeps its mass. A frame on a link that does not exist names the link and the key.
+TEST(Hrp4Kinematics, FixedFramesAreTheLinksTheyReplace) {
+  RobotDescription robot;
+  robot.urdf_path = kHrp4;
+  robot.base_link = "body";
+  const auto frame = [](const std::string& key, const std::string& link, std::array<double, 3> xyz,
+                        std::array<double, 3> rpy = {0.0, 0.0, 0.0}) {
+    return FixedFrame{"softwalk_" + key, link, xyz, rpy, "frames." + key + " of the test"};
+  };
+  robot.fixed_frames = {frame("left_sole", "L_FOOT_LINK", {0.0, 0.0, -0.038}),
+                        frame("right_ft_sensor", "R_FOOT_LINK", {0.0, 0.0, 0.0}),
+                        frame("imu", "body", {-0.0325, 0.0, 0.1095}),
+                        frame("turned", "body", {0.1, -0.2, 0.3}, {0.3, -0.2, 1.1})};
+  const KinematicModel plain = KinematicModel::fromUrdfFile(kHrp4, "body");
+  const KinematicModel model = KinematicModel::fromRobot(robot);
+  EXPECT_EQ(model.numFrames(), plain.numFrames() + 4);
+  EXPECT_EQ(model.numJoints(), plain.numJoints());
+  EXPECT_NEAR(model.totalMass(), plain.totalMass(), 1e-12);
+  std::mt19937 rng(5);
+  const Eigen::Isometry3d base = randomFarBase(rng);
+  Eigen::VectorXd q = randomJoints(plain, rng);
+  Eigen::VectorXd q_model(model.numJoints());
+  for (int j = 0; j < plain.numJoints(); ++j)
+    q_model[model.jointIndex(plain.jointNames()[static_cast<size_t>(j)])] = q[j];
+  KinematicData d_plain(plain), d_model(model);
+  ASSERT_TRUE(forwardKinematics(plain, d_plain, base, q));
+  ASSERT_TRUE(forwardKinematics(model, d_model, base, q_model));
+  const auto pose = [](const KinematicModel& m, const KinematicData& d, const std::string& name) {
+    const int f = m.frameIndex(name);
+    EXPECT_GE(f, 0) << name;
+    return f >= 0 ? framePose(d, f) : Eigen::Isometry3d::Identity();
+  };
+  for (const auto& [added, link] : std::vector<std::pair<std::string, std::string>>{
+           {"softwalk_left_sole", "l_sole"}, {"softwalk_right_ft_sensor", "r_ankle_ft"}, {"softwalk_imu", "imu"}}) {
+    const Eigen::Isometry3d a = pose(model, d_model, added), b = pose(plain, d_plain, link);
+    EXPECT_LT((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), 1e-12) << added;
+  }
+  // The turned frame: URDF rpy is R = Rz(y) Ry(p) Rx(r), on the body.
+  const Eigen::Isometry3d turned = pose(model, d_model, "softwalk_turned");
+  const Eigen::Matrix3d R = (Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitX())).toRotationMatrix();
+  EXPECT_LT((turned.linear() - base.linear() * R).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((turned.translation() - base * Eigen::Vector3d(0.1, -0.2, 0.3)).norm(), 1e-12);
+  EXPECT_LT((centerOfMass(d_model) - centerOfMass(d_plain)).norm(), 1e-12);
+
+  RobotDescription bad = robot;
+  bad.fixed_frames = {frame("imu", "NO_SUCH_LINK", {0.0, 0.0, 0.0})};
+  try {
+    KinematicModel::fromRobot(bad);
+    FAIL() << "expected an error";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("no link named \"NO_SUCH_LINK\""), std::string::npos) << msg;
+    EXPECT_NE(msg.find("frames.imu"), std::string::npos) << msg;
+  }
+  bad.fixed_frames = {FixedFrame{"l_sole", "body", {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0}, "frames.x"}};
+  EXPECT_THROW(KinematicModel::fromRobot(bad), std::invalid_argument);  // the URDF has l_sole
 }
 
 }  // namespace

@@ -4,7 +4,12 @@
 name: hrp4                 # robot name (string)
 urdf: hrp4.urdf            # URDF path, relative to this file
 base_link: body            # floating-base link (pelvis)
-frames:                    # URDF link names of the frames the controller uses
+frames:                    # URDF link names of the frames the controller uses; each may instead be
+                           # {link: L, xyz_m: [x, y, z], rpy_rad: [r, p, y]}: a frame fixed on link L at
+                           # that offset (URDF convention; both default to zero), for URDFs without sole,
+                           # F/T or IMU links. The controller and the simulator add it as the massless
+                           # link "softwalk_<key>" (e.g. left_sole: {link: L_FOOT_LINK, xyz_m: [0, 0, -0.038]}
+                           # is this robot's l_sole).
   left_sole: l_sole        # centre of the left sole's contact rectangle, on the contact surface, z up, x forward
   right_sole: r_sole       # same, right foot
   left_ft_sensor: l_ankle_ft   # left ankle 6-axis F/T sensor frame (wrench from the foot onto the ankle)

@@ -35,6 +35,17 @@ struct ServoModel {
   double damping_Nms_per_rad = 1.0;
 };
 
+/// A frame the URDF does not have as a link: fixed on a link at an offset (robot YAML
+/// `frames.<key>: {link, xyz_m, rpy_rad}`). The controller's model and the simulated robot
+/// both add it to the URDF as a massless link `name` on a fixed joint (addFixedFrames()).
+struct FixedFrame {
+  std::string name;                        ///< the added link's name ("softwalk_<key>")
+  std::string link;                        ///< the URDF link it is fixed to
+  std::array<double, 3> xyz_m{0.0, 0.0, 0.0};    ///< origin in the link frame [m]
+  std::array<double, 3> rpy_rad{0.0, 0.0, 0.0};  ///< orientation, URDF roll-pitch-yaw [rad]
+  std::string source;  ///< where it was given, for messages ("frames.imu of robot.yaml")
+};
+
 struct PerSide {
   std::string left;
   std::string right;
@@ -49,6 +60,9 @@ struct RobotDescription {
   PerSide ft_sensor_frames;    ///< 6-axis F/T sensor frame of each ankle
   std::string imu_frame;       ///< IMU frame on the pelvis
   std::string torso_frame;     ///< kept upright by the whole-body kinematics
+  /// Frames given as offsets on links (in the order of the frames keys); the frame names
+  /// above then name these.
+  std::vector<FixedFrame> fixed_frames;
   std::array<std::vector<std::string>, 2> leg_joints;  ///< hip to ankle, per Side index
   /// Half-sitting posture [rad]; joints not listed are at 0.
   std::vector<std::pair<std::string, double>> half_sitting;

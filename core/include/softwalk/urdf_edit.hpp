@@ -2,6 +2,8 @@
 // both apply (RobotDescription::link_com_offset_m), so that they stay one robot.
 #pragma once
 
+#include "softwalk/robot_description.hpp"
+
 #include <urdf_model/model.h>
 
 #include <array>
@@ -17,5 +19,11 @@ namespace softwalk {
 void applyLinkComOffsets(urdf::ModelInterface& model,
                          const std::vector<std::pair<std::string, std::array<double, 3>>>& offsets,
                          const std::string& what);
+
+/// Adds each frame as a massless link (no inertial, visual or collision) on a fixed joint
+/// "<name>_fixed" to its link, at its offset. Throws std::invalid_argument naming `what`
+/// when the link does not exist or the frame's link or joint name is already taken.
+void addFixedFrames(urdf::ModelInterface& model, const std::vector<FixedFrame>& frames,
+                    const std::string& what);
 
 }  // namespace softwalk

@@ -2,6 +2,7 @@
 #include "softwalk/config.hpp"
 #include "softwalk/yaml_reader.hpp"
 
+#include <array>
 #include <cmath>
 
 namespace softwalk {
@@ -34,13 +35,28 @@ RobotDescription loadRobotDescription(const std::string& path) {
   }
   d.base_link = root.getString("base_link");
 
+  // Each frame: a URDF link name, or {link, xyz_m, rpy_rad}: a frame fixed on that link
+  // (many URDFs have no sole or F/T link), added to the URDF as link "softwalk_<key>".
   auto frames = root.child("frames");
-  d.sole_frames.left = frames.getString("left_sole");
-  d.sole_frames.right = frames.getString("right_sole");
-  d.ft_sensor_frames.left = frames.getString("left_ft_sensor");
-  d.ft_sensor_frames.right = frames.getString("right_ft_sensor");
-  d.imu_frame = frames.getString("imu");
-  d.torso_frame = frames.getString("torso");
+  const auto frame = [&](const std::string& key) -> std::string {
+    if (!frames.hasMapping(key)) return frames.getString(key);
+    auto f = frames.child(key);
+    FixedFrame ff;
+    ff.name = "softwalk_" + key;
+    ff.source = frames.keyPath(key) + " of " + path;
+    ff.link = f.getString("link");
+    ff.xyz_m = f.getVector3("xyz_m", ff.xyz_m, 10.0, "(m, in the link frame)");
+    ff.rpy_rad = f.getVector3("rpy_rad", ff.rpy_rad, 2.0 * kPi, "(rad, URDF roll-pitch-yaw)");
+    f.finish();
+    d.fixed_frames.push_back(ff);
+    return ff.name;
+  };
+  d.sole_frames.left = frame("left_sole");
+  d.sole_frames.right = frame("right_sole");
+  d.ft_sensor_frames.left = frame("left_ft_sensor");
+  d.ft_sensor_frames.right = frame("right_ft_sensor");
+  d.imu_frame = frame("imu");
+  d.torso_frame = frame("torso");
   frames.finish();
 
   auto legs = root.child("leg_joints");

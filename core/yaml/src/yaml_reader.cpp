@@ -191,6 +191,8 @@ bool YamlReader::has(const std::string& key) const {
   return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
 }
 
+bool YamlReader::hasMapping(const std::string& key) const { return has(key) && node_[key].IsMap(); }
+
 YAML::Node YamlReader::at(const std::string& key, bool required) {
   used_.insert(key);
   YAML::Node n = node_.IsMap() ? node_[key] : YAML::Node();
@@ -310,6 +312,15 @@ std::vector<YAML::Node> YamlReader::getList(const std::string& key) {
   std::vector<YAML::Node> out;
   for (const auto& item : n) out.push_back(item);
   return out;
+}
+
+std::array<double, 3> YamlReader::getVector3(const std::string& key, const std::array<double, 3>& fallback,
+                                             double limit, const std::string& what) {
+  if (!has(key)) {
+    used_.insert(key);
+    return fallback;
+  }
+  return getVector3(key, limit, what);
 }
 
 std::array<double, 3> YamlReader::getVector3(const std::string& key, double limit, const std::string& what) {

@@ -669,6 +669,7 @@ WorldModel buildWorldFromUrdfString(const std::string& urdf_xml, const std::stri
   // sole material and friction in these copies, the servo gains in writeJoint().
   const PlantOptions& plant = world_options.plant;
   applyLinkComOffsets(*model, description.link_com_offset_m, "robot_com_offset_m");
+  addFixedFrames(*model, description.fixed_frames, "robot description frames");
   applyPlantToLinks(*model, plant, urdf_name);
   RobotDescription desc = description;
   desc.sole.friction *= plant.friction_scale;

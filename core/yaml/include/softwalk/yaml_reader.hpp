@@ -43,6 +43,8 @@ class YamlReader {
              std::shared_ptr<const std::vector<std::string>> overridden = nullptr);
 
   bool has(const std::string& key) const;
+  /// Whether the key is present and a mapping (for keys that take a scalar or a mapping).
+  bool hasMapping(const std::string& key) const;
 
   double getDouble(const std::string& key, double min, double max);
   double getDouble(const std::string& key, double fallback, double min, double max);
@@ -60,6 +62,9 @@ class YamlReader {
   /// A list of exactly 3 numbers, each in [-limit, limit] (a vector: a COM offset, an
   /// impulse); `what` ends the expectation in the message, e.g. "(m, link frame)".
   std::array<double, 3> getVector3(const std::string& key, double limit, const std::string& what = "");
+  /// The same, optional: `fallback` when the key is absent.
+  std::array<double, 3> getVector3(const std::string& key, const std::array<double, 3>& fallback,
+                                   double limit, const std::string& what = "");
   /// The raw elements of a list, for lists of mixed scalars and sequences (poles).
   std::vector<YAML::Node> getList(const std::string& key);
   /// A nested mapping (required or optional: an absent optional one reads as empty).
