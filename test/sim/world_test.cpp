@@ -7,6 +7,7 @@
 // show up as sign errors. The MuJoCo HAL tests use it too.
 #include "softwalk/sim/world.hpp"
 
+#include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -268,7 +269,9 @@ TEST(World, OnlyFeetTouchTheGround) {
   for (int g = 0; g < lm.m->ngeom; ++g) {
     if (g == ground) continue;
     const std::string body = mj_id2name(lm.m, mjOBJ_BODY, lm.m->geom_bodyid[g]);
-    const bool is_foot = body == "l_foot" || body == "r_foot";
+    // The soles (boxes of the description's sole rectangle on the sole frames), not the
+    // URDF's foot collisions, which are display only.
+    const bool is_foot = body == "l_sole" || body == "r_sole";
     EXPECT_EQ(static_cast<bool>(collides(g, ground)), is_foot) << body;
     for (int h = 0; h < lm.m->ngeom; ++h)
       if (h != ground) {
@@ -339,7 +342,7 @@ TEST(World, TimestepAndContactTimeConstantFromOptions) {
   load(w, lm, err);
   ASSERT_NE(lm.m, nullptr) << err;
   EXPECT_DOUBLE_EQ(lm.m->opt.timestep, 0.0005);
-  const int foot = mj_name2id(lm.m, mjOBJ_GEOM, "l_foot_collision0");
+  const int foot = mj_name2id(lm.m, mjOBJ_GEOM, "l_sole_sole");
   ASSERT_GE(foot, 0);
   EXPECT_DOUBLE_EQ(lm.m->geom_solref[mjNREF * foot], 0.001);
 }
@@ -404,15 +407,50 @@ TEST(World, ClearErrors) {
   EXPECT_NE(errorOf([&] { buildWorld(test_robot::description(), o); }).find("timestep_s"),
             std::string::npos);
 
-  // A foot without collision geometry would fall through the ground.
+  // A sole frame outside the foot below the F/T frame cannot carry the foot's load.
+  d = test_robot::description();
+  d.sole_frames.right = "imu";
+  const std::string e2 = errorOf([&] { buildWorld(d, WorldOptions{}); });
+  EXPECT_NE(e2.find("imu"), std::string::npos) << e2;
+}
+
+// The feet touch the ground through the description's sole rectangle whatever the URDF's
+// foot collisions are: a foot with none, and one with a mesh (a package:// file that is not
+// here), each stand on a box of the sole rectangle whose bottom face is the sole frame.
+TEST(World, FeetStandOnTheSoleRectangleWhateverTheirUrdfCollisions) {
   std::string urdf = test_robot::urdf();
   const std::string box = "<collision><origin xyz=\"0.01 0 -0.038\"/><geometry><box size=\"0.224 0.13 0.03\"/></geometry></collision>";
-  const auto pos = urdf.rfind(box);
-  ASSERT_NE(pos, std::string::npos);
-  urdf.erase(pos, box.size());
-  const std::string e2 = errorOf(
-      [&] { buildWorldFromUrdfString(urdf, "edited.urdf", test_robot::description(), WorldOptions{}); });
-  EXPECT_NE(e2.find("r_ankle_ft"), std::string::npos) << e2;
+  const auto right = urdf.rfind(box);
+  ASSERT_NE(right, std::string::npos);
+  urdf.erase(right, box.size());
+  const auto left = urdf.find(box);
+  ASSERT_NE(left, std::string::npos);
+  urdf.replace(left, box.size(),
+               "<collision><geometry><mesh filename=\"package://nowhere/foot.stl\"/></geometry></collision>");
+  const RobotDescription d = test_robot::description();
+  const WorldModel w = buildWorldFromUrdfString(urdf, "edited.urdf", d, WorldOptions{});
+  LoadedModel lm;
+  std::string err;
+  load(w, lm, err);
+  ASSERT_NE(lm.m, nullptr) << err;
+  mjData* data = mj_makeData(lm.m);
+  mj_forward(lm.m, data);
+  for (const char* sole : {"l_sole", "r_sole"}) {
+    const int g = mj_name2id(lm.m, mjOBJ_GEOM, (std::string(sole) + "_sole").c_str());
+    ASSERT_GE(g, 0) << sole;
+    EXPECT_EQ(lm.m->geom_type[g], mjGEOM_BOX);
+    EXPECT_EQ(std::string(mj_id2name(lm.m, mjOBJ_BODY, lm.m->geom_bodyid[g])), sole);
+    EXPECT_DOUBLE_EQ(lm.m->geom_size[3 * g], d.sole.half_length_m);
+    EXPECT_DOUBLE_EQ(lm.m->geom_size[3 * g + 1], d.sole.half_width_m);
+    // Its bottom face centre is the sole frame origin.
+    const int site = mj_name2id(lm.m, mjOBJ_SITE, sole);
+    ASSERT_GE(site, 0);
+    Eigen::Map<const Eigen::Matrix<mjtNum, 3, 3, Eigen::RowMajor>> R(data->geom_xmat + 9 * g);
+    const Eigen::Vector3d bottom = Eigen::Map<const Eigen::Vector3d>(data->geom_xpos + 3 * g) -
+                                   lm.m->geom_size[3 * g + 2] * R.col(2);
+    EXPECT_LT((bottom - Eigen::Map<const Eigen::Vector3d>(data->site_xpos + 3 * site)).norm(), 1e-12);
+  }
+  mj_deleteData(data);
 }
 
 }  // namespace

@@ -275,9 +275,9 @@ class RobotWriter {
     writeLink(*model_.getRoot(), nullptr, 2, xml, out);
     for (Side s : kSides)
       if (foot_geoms_[static_cast<size_t>(index(s))] == 0)
-        throw std::invalid_argument(
-            urdf_name_ + ": no box, sphere or cylinder collision geometry below F/T frame \"" +
-            desc_.ft_sensor_frames[s] + "\"; the " + toString(s) + " foot cannot touch the ground");
+        throw std::invalid_argument(urdf_name_ + ": the " + std::string(toString(s)) + " sole frame \"" +
+                                  desc_.sole_frames[s] + "\" is not below F/T frame \"" +
+                                  desc_.ft_sensor_frames[s] + "\": the foot cannot touch the ground");
     return xml;
   }
 
@@ -364,16 +364,24 @@ class RobotWriter {
     }
   }
 
+  /// SoleKind::RigidFootBox: a box of the sole rectangle, kRigidSoleThickness_m thick, on
+  /// the sole frame's body with its bottom face on the sole frame (the contact surface).
+  void writeSoleBox(Side s, const std::string& ind, std::string& xml) {
+    const auto k = static_cast<size_t>(index(s));
+    const double t = kRigidSoleThickness_m;
+    xml += ind + "<geom name=\"" + xmlEscape(desc_.sole_frames[s]) + "_sole\" type=\"box\" size=\"" +
+           vec3(desc_.sole.half_length_m, desc_.sole.half_width_m, 0.5 * t) + "\" pos=\"" +
+           vec3(0.0, 0.0, 0.5 * t) + "\" contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
+           std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" + num(desc_.sole.friction) +
+           " 0.005 0.0001\" solref=\"" + num(contact_timeconst_) + " 1\" rgba=\"0.8 0.3 0.3 1\"/>\n";
+    ++foot_geoms_[k];
+    ++foot_boxes_;
+  }
+
   bool isDisplacedSensorFrame(const std::string& link) const {
     for (size_t k = 0; k < 2; ++k)
       if (link == desc_.ft_sensor_frames[kSides[k]] && sensor_body_[k] != link) return true;
     return false;
-  }
-
-  int footSide(const std::string& link) const {
-    for (Side s : kSides)
-      if (foot_links_[static_cast<size_t>(index(s))].count(link)) return index(s);
-    return -1;
   }
 
   void writeLink(const urdf::Link& link, const urdf::Joint* parent_joint, int depth,
@@ -416,7 +424,6 @@ class RobotWriter {
         xml += ind + "  <site name=\"" + xmlEscape(desc_.ft_sensor_frames[kSides[k]]) + "\" " +
                poseAttributes(sensor_site_pose_[k]) + " size=\"0.005\" rgba=\"1 0.5 0 0.5\"/>\n";
 
-    const int side = footSide(link.name);
     int geom_index = 0;
     for (const auto& col : link.collision_array) {
       if (!col || !col->geometry) continue;
@@ -440,24 +447,19 @@ class RobotWriter {
         default:
           continue;  // meshes need files and never touch the ground here: not simulated
       }
+      // Display only: the feet touch the ground through the sole built from the robot
+      // description's sole rectangle (a box or the pads on the sole frame), whatever the
+      // URDF's foot collisions are (a box, four spheres, meshes).
       xml += ind + "  <geom name=\"" + name + "_collision" + std::to_string(geom_index++) + "\" " +
-             type_and_size + " " + poseAttributes(col->origin);
-      if (side >= 0 && options_.sole == SoleKind::RigidFootBox) {
-        ++foot_geoms_[static_cast<size_t>(side)];
-        if (col->geometry->type == urdf::Geometry::BOX) ++foot_boxes_;
-        xml += " contype=\"" + std::to_string(kFootContype) + "\" conaffinity=\"" +
-               std::to_string(kFootConaffinity) + "\" condim=\"3\" friction=\"" +
-               num(desc_.sole.friction) + " 0.005 0.0001\" solref=\"" + num(contact_timeconst_) +
-               " 1\" rgba=\"0.8 0.3 0.3 1\"";
-      } else {
-        xml += " contype=\"0\" conaffinity=\"0\" group=\"1\" rgba=\"0.7 0.7 0.75 1\"";
-      }
-      xml += "/>\n";
+             type_and_size + " " + poseAttributes(col->origin) +
+             " contype=\"0\" conaffinity=\"0\" group=\"1\" rgba=\"0.7 0.7 0.75 1\"/>\n";
     }
 
-    if (options_.sole == SoleKind::SoftPads)
-      for (Side s : kSides)
-        if (link.name == desc_.sole_frames[s]) writePads(s, ind + "  ", xml);
+    for (Side s : kSides) {
+      if (link.name != desc_.sole_frames[s]) continue;
+      if (options_.sole == SoleKind::SoftPads) writePads(s, ind + "  ", xml);
+      else writeSoleBox(s, ind + "  ", xml);
+    }
 
     for (const auto& cj : link.child_joints) {
       const auto child = model_.getLink(cj->child_link_name);

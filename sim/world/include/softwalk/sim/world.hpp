@@ -167,6 +167,9 @@ inline constexpr int kGroundContype = 1;
 inline constexpr int kGroundConaffinity = 2;
 inline constexpr int kFootContype = 2;
 inline constexpr int kFootConaffinity = 1;
+/// Thickness of the rigid sole box (SoleKind::RigidFootBox) built from the robot
+/// description's sole rectangle above each sole frame [m] (HRP-4's foot plate).
+inline constexpr double kRigidSoleThickness_m = 0.03;
 
 // Sensor names in the generated model.
 std::string forceSensorName(const std::string& ft_frame);   ///< MuJoCo `force` on the site
