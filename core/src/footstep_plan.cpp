@@ -98,7 +98,7 @@ FootstepPlan makeFootstepPlan(const InitialStance& initial, const FootstepPlanPa
   validateStance(initial);
   if (params.num_steps < 1) fail("num_steps must be >= 1 (got " + std::to_string(params.num_steps) + ")");
   if (!std::isfinite(params.step_length_m)) fail("step_length_m must be finite");
-  requirePositive(params.step_width_m, "step_width_m");
+  if (!(params.step_width_m >= 0.0)) fail("step_width_m must be >= 0 (0: the initial stance's width)");
   requirePositive(params.ssp_duration_s, "ssp_duration_s");
   requirePositive(params.dsp_duration_s, "dsp_duration_s");
   if (params.first_swing_side != Side::Left && params.first_swing_side != Side::Right)
@@ -108,6 +108,14 @@ FootstepPlan makeFootstepPlan(const InitialStance& initial, const FootstepPlanPa
   // far from the origin or rotated gives the same walk.
   const Eigen::Vector3d origin = initial.midpointWorld();
   const double heading = initial.headingYaw();
+  // Step width 0: the stance's own, its feet's distance across the heading.
+  double width = params.step_width_m;
+  if (width == 0.0) {
+    const Eigen::Vector2d across = rotate(heading, Eigen::Vector2d(0.0, 1.0));
+    width = std::abs(across.dot(initial.feet[static_cast<size_t>(index(Side::Left))].position_world.head<2>() -
+                                initial.feet[static_cast<size_t>(index(Side::Right))].position_world.head<2>()));
+    if (!(width > 0.0)) fail("step_width_m 0 takes the initial stance's width, which is 0");
+  }
 
   FootstepPlan plan;
   plan.initial = initial;
@@ -118,7 +126,7 @@ FootstepPlan makeFootstepPlan(const InitialStance& initial, const FootstepPlanPa
     // Footstep k lands (k + 1) step lengths ahead of the start; a closing last step lands
     // beside the previous footstep instead.
     const double forward = params.step_length_m * static_cast<double>(closing ? k : k + 1);
-    const double lateral = (side == Side::Left ? 0.5 : -0.5) * params.step_width_m;
+    const double lateral = (side == Side::Left ? 0.5 : -0.5) * width;
     Footstep step;
     step.side = side;
     const Eigen::Vector2d offset = rotate(heading, Eigen::Vector2d(forward, lateral));

@@ -293,6 +293,17 @@ TEST_F(ConfigFiles, RobotServoOverrideInheritsTheDefault) {
   EXPECT_DOUBLE_EQ(d.servoFor("B").kd_Nms_per_rad, 2.0);
 }
 
+// Without walk.step_width_m the plan takes the robot's own stance width (0 in the
+// parameters, resolved against the half-sitting stance by makeFootstepPlan).
+TEST_F(ConfigFiles, StepWidthDefaultsToTheRobotsStance) {
+  const std::string walk = "duration_s: 5\ntask: {kind: walk}\nwalk: {steps: 2, step_length_m: 0.05";
+  EXPECT_EQ(sim::loadSimScenario(scenario(walk + "}\n")).controller.walk.parameters.step_width_m, 0.0);
+  EXPECT_DOUBLE_EQ(
+      sim::loadSimScenario(scenario(walk + ", step_width_m: 0.2}\n")).controller.walk.parameters.step_width_m, 0.2);
+  EXPECT_TRUE(contains(errorOf(scenario(walk + ", step_width_m: 0.0}\n")), "walk.step_width_m: expected a number in [0.05, 0.5]"))
+      << errorOf(scenario(walk + ", step_width_m: 0.0}\n"));
+}
+
 // A frame may be a URDF link or an offset on one: {link, xyz_m, rpy_rad} becomes a fixed
 // frame "softwalk_<key>" that the frame names then refer to; its keys are checked by name.
 TEST_F(ConfigFiles, RobotFramesMayBeOffsetsOnLinks) {

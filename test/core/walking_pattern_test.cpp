@@ -272,6 +272,32 @@ TEST(FootstepPlan, ParametricWalkInTheStanceFrame) {
   }
 }
 
+// Step width 0 (a scenario without walk.step_width_m): the stance's own width, so the
+// walk scales with the robot; here a stance 0.23 m wide, rotated and far away.
+TEST(FootstepPlan, WidthZeroIsTheStancesOwn) {
+  for (const Frame& frame : {kOriginFrame, kFarFrame}) {
+    InitialStance stance = halfSittingStance(frame);
+    for (Side side : kSides) {
+      const Eigen::Vector2d at = frame.apply(Eigen::Vector2d(0.0, side == Side::Left ? 0.115 : -0.115));
+      stance.feet[static_cast<std::size_t>(index(side))].position_world.head<2>() = at;
+    }
+    FootstepPlanParameters p = paperWalk();
+    p.step_width_m = 0.0;
+    const FootstepPlan plan = makeFootstepPlan(stance, p);
+    ASSERT_EQ(plan.steps.size(), 4u);
+    for (const Footstep& s : plan.steps) {
+      const double lateral = frame.rotate(Eigen::Vector2d(0.0, 1.0)).dot(s.touchdown.position_world.head<2>() - frame.offset);
+      EXPECT_NEAR(lateral, s.side == Side::Left ? 0.115 : -0.115, 1e-12);
+    }
+  }
+  // A stance with both feet on one spot has no width to take.
+  InitialStance collapsed = halfSittingStance(kOriginFrame);
+  collapsed.feet[0].position_world = collapsed.feet[1].position_world;
+  FootstepPlanParameters p = paperWalk();
+  p.step_width_m = 0.0;
+  EXPECT_THROW(makeFootstepPlan(collapsed, p), std::invalid_argument);
+}
+
 TEST(FootstepPlan, ExplicitListInEitherFrameAgrees) {
   const InitialStance stance = halfSittingStance(kFarFrame);
   std::vector<FootstepSpec> local;

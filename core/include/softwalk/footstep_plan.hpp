@@ -56,8 +56,9 @@ struct FootstepPlanParameters {
   /// walking direction [m] (the usual "step length": each foot moves twice this much in a
   /// swing, except the first and a closing last step). Negative walks backwards.
   double step_length_m = 0.2 / 3.0;
-  /// Lateral distance between the left and right sole centres [m] (> 0).
-  double step_width_m = 0.16;
+  /// Lateral distance between the left and right sole centres [m] (> 0); 0: the initial
+  /// stance's (the robot's own at half-sitting, so the walk scales with the robot).
+  double step_width_m = 0.0;
   double ssp_duration_s = 1.0;
   double dsp_duration_s = 2.0;
   Side first_swing_side = Side::Right;

@@ -162,7 +162,8 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
     } else {
       p.num_steps = walk.getInt("steps", 4, 1, 1000);
       p.step_length_m = walk.getDouble("step_length_m", 0.05, -0.5, 0.5);
-      p.step_width_m = walk.getDouble("step_width_m", 0.16, 0.05, 0.5);
+      // Absent: the robot's own stance width at half-sitting (FootstepPlanParameters).
+      p.step_width_m = walk.has("step_width_m") ? walk.getDouble("step_width_m", 0.05, 0.5) : 0.0;
       p.close_feet_at_end = walk.getBool("close_feet_at_end", true);
     }
     walk.finish();
