@@ -107,8 +107,14 @@ kill -TERM -- -"$pid"
 wait "$pid"
 rc=$?
 [[ $rc -ne 0 ]] || fail "the killed campaign exited 0"
-for _ in $(seq 100); do pgrep -g "$pid" >/dev/null || break; sleep 0.05; done  # tasks ending
+# Tasks ending: GNU parallel may run a task in a process group of its own, so wait for
+# every task process of this campaign directory, not only the group's.
+for _ in $(seq 100); do
+  pgrep -g "$pid" >/dev/null || pgrep -f -- "--out $tmp/long --task" >/dev/null || break
+  sleep 0.05
+done
 pgrep -a -g "$pid" && fail "processes of the killed campaign still run 5 s after it ended"
+pgrep -a -f -- "--out $tmp/long --task" && fail "tasks of the killed campaign still run 5 s after it ended"
 done1=$(ls long/tasks/*/status.json | wc -l)
 [[ $done1 -ge 4 && $done1 -lt 24 ]] || fail "$done1 of 24 tasks done when killed (expected 4..23)"
 ! find long -name '*.tmp.*' | grep -q . || fail "temporary files left: $(find long -name '*.tmp.*')"
