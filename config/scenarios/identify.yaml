@@ -15,10 +15,7 @@ timing:
 terrain:
   kind: flat
 soles:
-  kind: soft
-  young_modulus_MPa: 0.32
-  poisson_ratio: 0.31
-  thickness_m: 0.03
+  kind: soft               # the robot's own soft sole (robot.yaml soft_sole; HRP-4: the paper's foam)
 sensor_noise:              # as paper_gravel: seeded by --seed
   joint_position_std_rad: 0.0002
   joint_velocity_std_radps: 0.005

@@ -11,10 +11,7 @@ timing:
 terrain:
   kind: flat
 soles:
-  kind: soft
-  young_modulus_MPa: 0.32
-  poisson_ratio: 0.31
-  thickness_m: 0.03
+  kind: soft               # the robot's own soft sole (robot.yaml soft_sole; HRP-4: the paper's foam)
 sensor_noise:              # seeded by --seed; a small, realistic level
   joint_position_std_rad: 0.0002
   joint_velocity_std_radps: 0.005
@@ -32,7 +29,8 @@ task:
 walk:
   steps: 4
   step_length_m: 0.0667     # footsteps land at x = 0.067, 0.133, 0.2, 0.2 (docs/walking_pattern.md)
-  step_width_m: 0.16
+  sizes_for_robot: ../robots/hrp4/robot.yaml  # the sizes here are HRP-4's: another robot's scale by its
+                           # half-sitting COM height over HRP-4's; the width is the robot's own stance
   ssp_s: 1.0
   dsp_s: 2.0
   first_foot: right

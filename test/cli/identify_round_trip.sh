@@ -13,6 +13,7 @@ rc=$?
 [[ $rc -le 1 && -s "$tmp/identified.yaml" ]] || { echo "FAIL: identify exit $rc"; cat "$tmp/identify.err"; exit 1; }
 grep -q "vertical_N_per_m" "$tmp/identified.yaml" || { echo "FAIL: no stiffness identified"; cat "$tmp/identified.yaml"; exit 1; }
 sed -e "s|^robot: .*|robot: $config/robots/hrp4/robot.yaml|" \
+    -e "s|sizes_for_robot: \.\./robots|sizes_for_robot: $config/robots|" \
     -e "s|^controller:|controller:\n  identified: $tmp/identified.yaml|" \
     -e "/zmp_lag_s:/d" "$config/scenarios/paper_gravel.yaml" > "$tmp/again.yaml"
 "$sim" --scenario "$tmp/again.yaml" --seed 4 --quiet --summary "$tmp/again.json"; rc=$?

@@ -6,6 +6,7 @@ set -u
 sim="$1"; config="$2"
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 sed -e 's/^duration_s: .*/duration_s: 1.0/' -e "s|^robot: .*|robot: $config/robots/hrp4/robot.yaml|" \
+    -e "s|sizes_for_robot: \.\./robots|sizes_for_robot: $config/robots|" \
   "$config/scenarios/paper_gravel.yaml" > "$tmp/short.yaml"
 "$sim" --scenario "$tmp/short.yaml" --seed 2 --quiet --summary "$tmp/plain.json" >/dev/null 2>&1
 "$sim" --scenario "$tmp/short.yaml" --seed 2 --quiet --summary "$tmp/rendered.json" \

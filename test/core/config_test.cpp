@@ -1,12 +1,15 @@
 // Configuration loading: the real files load, and each kind of bad input is rejected with
 // one line that names the file, the key and what was expected.
 #include "softwalk/config.hpp"
+#include "softwalk/controller.hpp"
+#include "softwalk/kinematics.hpp"
 #include "softwalk/sim/scenario.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <unistd.h>
 
@@ -302,6 +305,98 @@ TEST_F(ConfigFiles, StepWidthDefaultsToTheRobotsStance) {
       sim::loadSimScenario(scenario(walk + ", step_width_m: 0.2}\n")).controller.walk.parameters.step_width_m, 0.2);
   EXPECT_TRUE(contains(errorOf(scenario(walk + ", step_width_m: 0.0}\n")), "walk.step_width_m: expected a number in [0.05, 0.5]"))
       << errorOf(scenario(walk + ", step_width_m: 0.0}\n"));
+}
+
+// walk.sizes_for_robot: the scenario's sizes were written for that robot and scale by the
+// half-sitting COM height ratio; the same robot gives exactly 1 (the paper's scenarios keep
+// their numbers on HRP-4), a crouching one smaller steps.
+TEST_F(ConfigFiles, WalkSizesScaleWithTheRobotTheyWereWrittenFor) {
+  const std::string walk =
+      "duration_s: 5\ntask: {kind: walk}\nwalk: {steps: 2, step_length_m: 0.06, swing_height_m: 0.04, "
+      "sizes_for_robot: " + kRobotYaml;
+  const sim::SimScenario same = sim::loadSimScenario(scenario(walk + "}\n"));
+  EXPECT_EQ(same.controller.walk.size_scale, 1.0);
+  EXPECT_EQ(same.controller.walk.parameters.step_length_m, 0.06);
+  EXPECT_EQ(same.controller.walk.parameters.step_width_m, 0.0);  // still the robot's own stance
+  EXPECT_EQ(same.controller.wpg.swing.apex_height_m, 0.04);
+
+  // The same robot in a deeper crouch (knees 41.2 -> 70 deg, hips and ankles sharing it).
+  std::string text;
+  {
+    std::ifstream in(kRobotYaml);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+      text.replace(at, from.size(), to);
+  };
+  replace("urdf: hrp4.urdf", "urdf: " + kConfigDir + "/robots/hrp4/hrp4.urdf");
+  replace("_KNEE_P: 41.2", "_KNEE_P: 70.0");
+  replace("_HIP_P: -22.2", "_HIP_P: -36.6");
+  replace("_ANKLE_P: -18.9", "_ANKLE_P: -33.4");
+  const std::string crouch = write("crouch.yaml", text);
+  const sim::SimScenario low = sim::loadSimScenario(
+      write("low.yaml", "name: low\nrobot: " + crouch + "\n" + walk + "}\n"));
+  const auto comHeight = [](const RobotDescription& robot) {
+    const KinematicModel model = KinematicModel::fromRobot(robot);
+    KinematicData kin(model);
+    forwardKinematics(model, kin, Eigen::Isometry3d::Identity(), halfSittingPosture(model, robot));
+    return centerOfMass(kin).z() - 0.5 * (framePose(kin, model.frameIndex(robot.sole_frames.left)).translation().z() +
+                                          framePose(kin, model.frameIndex(robot.sole_frames.right)).translation().z());
+  };
+  const double k = comHeight(low.robot) / comHeight(loadRobotDescription(kRobotYaml));
+  EXPECT_LT(k, 0.95);
+  EXPECT_GT(k, 0.7);
+  EXPECT_NEAR(low.controller.walk.size_scale, k, 1e-12);
+  EXPECT_NEAR(low.controller.walk.parameters.step_length_m, 0.06 * k, 1e-12);
+  EXPECT_NEAR(low.controller.wpg.swing.apex_height_m, 0.04 * k, 1e-12);
+
+  const std::string error = errorOf(scenario(
+      "duration_s: 5\ntask: {kind: walk}\nwalk: {steps: 2, sizes_for_robot: nowhere/robot.yaml}\n"));
+  EXPECT_TRUE(contains(error, "walk.sizes_for_robot: expected an existing robot YAML")) << error;
+}
+
+// Soft soles are the robot's own (robot.yaml soft_sole:, the paper's foam if absent) unless
+// the scenario gives a value; the controller's stiffness model and the simulated pads read
+// the same material.
+TEST_F(ConfigFiles, SoftSoleIsTheRobotsUnlessTheScenarioSaysOtherwise) {
+  std::string robot_text;
+  {
+    std::ifstream in(kRobotYaml);
+    robot_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  // The HRP-4 file wears the paper's foam explicitly.
+  EXPECT_DOUBLE_EQ(loadRobotDescription(kRobotYaml).soft_sole.young_modulus_Pa, 0.32e6);
+  EXPECT_DOUBLE_EQ(loadRobotDescription(kRobotYaml).soft_sole.thickness_m, 0.03);
+  // A robot with a thinner, stiffer sole, its URDF next to the test's copy of the YAML.
+  const std::string marker = "soft_sole:";
+  const size_t at = robot_text.find(marker);
+  ASSERT_NE(at, std::string::npos);
+  const size_t end = robot_text.find("\nservo:", at);
+  ASSERT_NE(end, std::string::npos);
+  std::string thin = robot_text.substr(0, at) +
+                     "soft_sole: {young_modulus_MPa: 0.5, poisson_ratio: 0.3, thickness_m: 0.015}" +
+                     robot_text.substr(end);
+  const std::string urdf_line = "urdf: hrp4.urdf";
+  ASSERT_NE(thin.find(urdf_line), std::string::npos);
+  thin.replace(thin.find(urdf_line), urdf_line.size(), "urdf: " + kConfigDir + "/robots/hrp4/hrp4.urdf");
+  const std::string robot = write("thin.yaml", thin);
+  const std::string head = "name: t\nrobot: " + robot + "\nduration_s: 1\nsoles: {kind: soft";
+  const sim::SimScenario own = sim::loadSimScenario(write("own.yaml", head + "}\n"));
+  EXPECT_DOUBLE_EQ(own.soles.young_modulus_Pa, 0.5e6);
+  EXPECT_DOUBLE_EQ(own.soles.poisson_ratio, 0.3);
+  EXPECT_DOUBLE_EQ(own.soles.thickness_m, 0.015);
+  EXPECT_DOUBLE_EQ(own.world.soft_sole.thickness_m, 0.015);
+  EXPECT_DOUBLE_EQ(own.controller.stabilizer.admittance.elastic.thickness_m, 0.015);
+  const sim::SimScenario given = sim::loadSimScenario(write("given.yaml", head + ", thickness_m: 0.02}\n"));
+  EXPECT_DOUBLE_EQ(given.soles.thickness_m, 0.02);
+  EXPECT_DOUBLE_EQ(given.soles.young_modulus_Pa, 0.5e6);  // the rest still the robot's
+  EXPECT_DOUBLE_EQ(given.world.soft_sole.thickness_m, 0.02);
+  // Out of range in the robot file: named there.
+  thin.replace(thin.find("thickness_m: 0.015"), 18, "thickness_m: 0.5");
+  const std::string bad = write("bad_sole.yaml", thin);
+  const std::string error = errorOf(write("bad.yaml", "name: t\nrobot: " + bad + "\nduration_s: 1\n"));
+  EXPECT_TRUE(contains(error, "soft_sole.thickness_m")) << error;
 }
 
 // A frame may be a URDF link or an offset on one: {link, xyz_m, rpy_rad} becomes a fixed

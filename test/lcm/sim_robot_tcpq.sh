@@ -73,7 +73,7 @@ else
   # paper_gravel.yaml standing: the gravel bed and the soft soles, no walk.
   sed -e 's/^name: paper_gravel/name: gravel_standing/' -e 's/^  kind: walk/  kind: stand/' \
     -e 's|^robot: ../robots|robot: '"$config"'/robots|' "$config/scenarios/paper_gravel.yaml" |
-    grep -v -e '^walk:' -e '^  steps:' -e '^  step_length_m:' -e '^  step_width_m:' -e '^  ssp_s:' \
+    grep -v -e '^walk:' -e '^  steps:' -e '^  step_length_m:' -e '^  step_width_m:' -e '^  sizes_for_robot:' -e '^  ssp_s:' \
       -e '^  dsp_s:' -e '^  first_foot:' -e '^  swing_height_m:' -e '^  stand_before_walk_s:' > "$tmp/gravel_standing.yaml"
   run walk "$tmp/gravel_standing.yaml" 4; seconds=4
 fi

@@ -43,6 +43,11 @@ sole:                      # contact rectangle centred on the sole frame
   half_length_m: 0.112     # half extent along the sole frame's x [m]
   half_width_m: 0.065      # half extent along the sole frame's y [m]
   friction: 0.7            # Coulomb friction coefficient [-]
+soft_sole:                 # the soft sole this robot wears when a scenario says soles.kind: soft
+                           # (a scenario's soles.young_modulus_MPa / poisson_ratio / thickness_m override it)
+  young_modulus_MPa: 0.32  # the paper's foam (section VI) [MPa]
+  poisson_ratio: 0.31      # [-]
+  thickness_m: 0.03        # [m]
 servo:                     # position-servo model used by the simulator
   # tau = kp (q_ref - q) - kd qdot - damping qdot, saturated at the URDF effort limit;
   # armature = rotor inertia reflected through the gear, added to the joint's inertia.

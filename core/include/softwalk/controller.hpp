@@ -65,6 +65,9 @@ struct WalkPlan {
   FootstepPlanParameters parameters;
   std::vector<FootstepSpec> footsteps;  ///< non-empty: used instead of `parameters`
   double stand_before_s = 1.0;          ///< standing time before the first step
+  /// The factor the scenario's sizes were scaled by (walk.sizes_for_robot: this robot's
+  /// half-sitting COM height over the named robot's), 1 if they are this robot's.
+  double size_scale = 1.0;
 };
 
 /// A ZMP-COM pole written as "-omega" in a configuration: the controller replaces it by

@@ -26,6 +26,15 @@ struct SoleGeometry {
   double friction = 0.7;
 };
 
+/// The soft sole the robot wears when a scenario asks for soft soles (robot YAML
+/// `soft_sole:`; a scenario's `soles.*` keys override each value). The default is the
+/// paper's foam on HRP-4 (section VI): E = 0.32 MPa, nu = 0.31, 30 mm.
+struct SoftSoleMaterial {
+  double young_modulus_Pa = 0.32e6;
+  double poisson_ratio = 0.31;
+  double thickness_m = 0.03;
+};
+
 /// Joint servo model used by the simulator (HRP-4 is position controlled: a stiff PD per
 /// joint with rotor inertia reflected through the gear, and viscous friction).
 struct ServoModel {
@@ -71,6 +80,7 @@ struct RobotDescription {
   /// the simulated robot alike, i.e. the robot is this, not the file.
   std::vector<std::pair<std::string, std::array<double, 3>>> link_com_offset_m;
   SoleGeometry sole;
+  SoftSoleMaterial soft_sole;
   ServoModel servo_default;
   /// Per-joint servo overrides (joint name, model).
   std::vector<std::pair<std::string, ServoModel>> servo_overrides;

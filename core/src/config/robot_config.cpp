@@ -83,6 +83,14 @@ RobotDescription loadRobotDescription(const std::string& path) {
   d.sole.friction = sole.getDouble("friction", 0.05, 5.0);
   sole.finish();
 
+  auto soft = root.optionalChild("soft_sole");
+  const SoftSoleMaterial paper;
+  d.soft_sole.young_modulus_Pa =
+      1e6 * soft.getDouble("young_modulus_MPa", paper.young_modulus_Pa / 1e6, 1e-3, 1e3);
+  d.soft_sole.poisson_ratio = soft.getDouble("poisson_ratio", paper.poisson_ratio, 0.0, 0.499);
+  d.soft_sole.thickness_m = soft.getDouble("thickness_m", paper.thickness_m, 1e-3, 0.1);
+  soft.finish();
+
   auto servo = root.optionalChild("servo");
   if (servo.has("default")) d.servo_default = readServo(servo.child("default"), ServoModel{});
   auto overrides = servo.optionalChild("overrides");

@@ -1,9 +1,12 @@
 // Scenario YAML -> Scenario (schema documented in config/scenarios/README.md).
 #include "softwalk/config.hpp"
+#include "softwalk/controller.hpp"
+#include "softwalk/kinematics.hpp"
 #include "softwalk/yaml_reader.hpp"
 
 #include <cmath>
 #include <complex>
+#include <exception>
 
 namespace softwalk {
 
@@ -75,6 +78,25 @@ void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
   r.finish();
 }
 
+// Half-sitting COM height above the soles' mean height [m]: the LIPM's z_c of that robot.
+double halfSittingComHeight(const RobotDescription& robot, const std::string& what, config::YamlReader& at) {
+  try {
+    const KinematicModel model = KinematicModel::fromRobot(robot);
+    KinematicData kin(model);
+    forwardKinematics(model, kin, Eigen::Isometry3d::Identity(), halfSittingPosture(model, robot));
+    const double left = framePose(kin, model.frameIndex(robot.sole_frames.left)).translation().z();
+    const double right = framePose(kin, model.frameIndex(robot.sole_frames.right)).translation().z();
+    const double z = centerOfMass(kin).z() - 0.5 * (left + right);
+    if (!(z > 0.0)) at.fail("sizes_for_robot", "robots whose half-sitting COM is above their soles", what + ": " + std::to_string(z) + " m");
+    return z;
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::exception& e) {
+    at.fail("sizes_for_robot", "robots whose kinematic model loads", what + ": " + e.what());
+  }
+  return 0.0;
+}
+
 }  // namespace
 
 const char* toString(TaskKind kind) {
@@ -122,9 +144,11 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
 
   auto soles = root.optionalChild("soles");
   s.soles.kind = soles.getChoice("kind", {"rigid", "soft"}, "rigid") == "soft" ? SoleKind::Soft : SoleKind::Rigid;
-  s.soles.young_modulus_Pa = 1e6 * soles.getDouble("young_modulus_MPa", 0.32, 1e-3, 1e3);
-  s.soles.poisson_ratio = soles.getDouble("poisson_ratio", 0.31, 0.0, 0.499);
-  s.soles.thickness_m = soles.getDouble("thickness_m", 0.03, 1e-3, 0.1);
+  // The material is the robot's own soft sole unless the scenario says otherwise.
+  const SoftSoleMaterial& worn = s.robot.soft_sole;
+  s.soles.young_modulus_Pa = 1e6 * soles.getDouble("young_modulus_MPa", worn.young_modulus_Pa / 1e6, 1e-3, 1e3);
+  s.soles.poisson_ratio = soles.getDouble("poisson_ratio", worn.poisson_ratio, 0.0, 0.499);
+  s.soles.thickness_m = soles.getDouble("thickness_m", worn.thickness_m, 1e-3, 0.1);
   if (world) world->readSoles(soles, s);
   soles.finish();
 
@@ -165,6 +189,27 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
       // Absent: the robot's own stance width at half-sitting (FootstepPlanParameters).
       p.step_width_m = walk.has("step_width_m") ? walk.getDouble("step_width_m", 0.05, 0.5) : 0.0;
       p.close_feet_at_end = walk.getBool("close_feet_at_end", true);
+    }
+    if (walk.has("sizes_for_robot")) {
+      // The sizes above were written for another robot: scale them by the LIPM's length,
+      // the half-sitting COM height, of this robot over that one's. The same robot file
+      // gives exactly 1.
+      const std::string ref = walk.getString("sizes_for_robot");
+      const std::string ref_path = config::resolvePath(config::directoryOf(path), ref);
+      if (!config::fileExists(ref_path))
+        walk.fail("sizes_for_robot", "an existing robot YAML (relative to the scenario file)",
+                  "\"" + ref + "\" (" + ref_path + " does not exist)");
+      const double z_ref = halfSittingComHeight(loadRobotDescription(ref_path), "walk.sizes_for_robot", walk);
+      const double z_own = halfSittingComHeight(s.robot, "robot", walk);
+      const double k = z_own / z_ref;
+      cc.walk.size_scale = k;
+      p.step_length_m *= k;
+      p.step_width_m *= k;  // 0 (the robot's own stance) stays 0
+      cc.wpg.swing.apex_height_m *= k;
+      for (FootstepSpec& spec : cc.walk.footsteps) {
+        spec.x_m *= k;
+        spec.y_m *= k;
+      }
     }
     walk.finish();
   }

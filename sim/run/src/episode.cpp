@@ -195,6 +195,8 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
     summary.set("steps_adjusted", static_cast<long long>(tel.steps_adjusted));
     summary.set("early_touchdowns", static_cast<long long>(tel.early_touchdowns));
   }
+  if (controller.config().walk.enabled)
+    summary.set("walk_size_scale", controller.config().walk.size_scale);
   summary.set("stabilizer", controller.config().stabilizer_enabled);
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
