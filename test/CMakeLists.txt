@@ -67,6 +67,16 @@ if(SOFTWALK_IDENTIFY_TESTS AND TARGET softwalk_identify)
   set_tests_properties(identify.sim_identify PROPERTIES TIMEOUT 240)
 endif()
 
+# softwalk-robot-setup (tools/robot_setup): structure, frames, half-sitting, servos and
+# inertia checks on HRP-4, the G1 (config/robots/g1) and small URDFs.
+if(TARGET softwalk_robot_setup)
+  add_executable(softwalk_robot_setup_tests tools/robot_setup_test.cpp)
+  target_link_libraries(softwalk_robot_setup_tests PRIVATE softwalk_robot_setup softwalk_config
+    GTest::gtest_main softwalk_warnings)
+  target_compile_definitions(softwalk_robot_setup_tests PRIVATE SOFTWALK_CONFIG_DIR="${SOFTWALK_SOURCE_CONFIG_DIR}")
+  gtest_discover_tests(softwalk_robot_setup_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX robot_setup.)
+endif()
+
 # Command-line behaviour of the executables (exit codes, messages).
 file(GLOB SOFTWALK_CLI_TESTS CONFIGURE_DEPENDS cli/*.sh)
 if(NOT TARGET softwalk-sim)
@@ -76,6 +86,11 @@ foreach(t ${SOFTWALK_CLI_TESTS})
   get_filename_component(name ${t} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:softwalk-sim> ${SOFTWALK_SOURCE_CONFIG_DIR})
 endforeach()
+# cli.robot_setup (test/cli/robot_setup.sh) runs softwalk-robot-setup too.
+if(TEST cli.robot_setup AND TARGET softwalk-robot-setup)
+  set_tests_properties(cli.robot_setup PROPERTIES TIMEOUT 300
+    ENVIRONMENT SOFTWALK_ROBOT_SETUP=$<TARGET_FILE:softwalk-robot-setup>)
+endif()
 
 # softwalk-bench: Google Benchmark timings of the real-time components. Not a test: run it
 # by hand (build/test/softwalk-bench) and read the medians.

@@ -19,3 +19,4 @@ foreach(f softwalk-campaign softwalk_campaign.py)
 endforeach()
 
 add_subdirectory(robot)
+add_subdirectory(robot_setup)
