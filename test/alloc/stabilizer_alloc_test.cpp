@@ -2,6 +2,7 @@
 #include "alloc_counter.hpp"
 
 #include "softwalk/stabilizer.hpp"
+#include "softwalk/zmp_lag_estimator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -84,6 +85,18 @@ TEST(Allocations, StabilizerChain) {
   for (int k = 0; k < kUpdates; ++k) stabilizer.update(inputAt(k), out, tel);
   EXPECT_EQ(scope.count(), 0u);
   EXPECT_TRUE(out.offset_sole[0].allFinite());
+}
+
+TEST(Allocations, ZmpLagEstimator) {
+  ZmpLagEstimator est;
+  ASSERT_TRUE(est.configure(ZmpLagEstimatorConfig{}));
+  CountAllocations scope;
+  for (int k = 0; k < kUpdates; ++k) {
+    const StabilizerInput in = inputAt(k);
+    est.update(in.measured.zmp_pos_world.y() + 0.01 * std::sin(0.05 * k), in.desired.zmp_pos_world.y(), k % 97 != 0);
+  }
+  EXPECT_EQ(scope.count(), 0u);
+  EXPECT_TRUE(std::isfinite(est.lag_s()));
 }
 
 }  // namespace
