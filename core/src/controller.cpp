@@ -172,6 +172,14 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
     throw std::invalid_argument("identified zmp_lag.y_s is not a valid ZMP lag");
   }
   ik_.init(model, robot, model_.ik);
+  for (int axis = 0; axis < 2; ++axis) {
+    ZmpLagEstimatorConfig lag;
+    lag.dt_s = model_.control_period_s;
+    lag.initial_lag_s = std::clamp(stabilizer_.zmpCom().zmpLag(axis), lag.min_lag_s, lag.max_lag_s);
+    if (!zmp_lag_[static_cast<size_t>(axis)].configure(lag))
+      throw std::invalid_argument("the ZMP-lag estimator refuses control_period_s " +
+                                  std::to_string(model_.control_period_s));
+  }
 
   // The walk, in the nominal stance's frame; streamed into the WPG when walking starts.
   walk_plan_local_ = FootstepPlan{};
@@ -382,6 +390,20 @@ void Controller::balance() noexcept {
           f.moment_sole.z() - (f.cop_sole.x() * f.force_sole.y() - f.cop_sole.y() * f.force_sole.x());
     }
     stabilizer_.update(in, stab_out, telemetry_.stabilizer);
+    // The lag of the measured ZMP behind the one the distribution realised, where the
+    // measurement means what the plan means: every foot the reference has down measures
+    // its CoP and no other foot does (no lift-off or touch-down in progress).
+    bool lag_valid = stab_out.ok && est.zmp_valid;
+    for (Side s : kSides) {
+      const auto i = static_cast<size_t>(index(s));
+      lag_valid = lag_valid && ref.feet[i].in_contact == est.foot[i].cop_valid;
+    }
+    for (int axis = 0; axis < 2; ++axis) {
+      ZmpLagEstimator& lag = zmp_lag_[static_cast<size_t>(axis)];
+      lag.update(est.zmp_world[axis], telemetry_.stabilizer.zmp_feasible_world[axis], lag_valid);
+      telemetry_.zmp_lag_estimate_s[axis] = lag.lag_s();
+      telemetry_.zmp_lag_confident[static_cast<size_t>(axis)] = lag.confident();
+    }
   }
 
   WholeBodyIkTargets targets;

@@ -55,6 +55,28 @@ TEST(ControllerWalk, PaperFlatFourStepsTracksTheReferenceAndStaysUp) {
   EXPECT_GT(static_cast<double>(r.metrics.ik_closed_form_ticks), 0.99 * static_cast<double>(r.metrics.ik_ticks));
 }
 
+// The online ZMP-lag estimate (observed only) reads the walk's lag, and a slower plant
+// (servos half as stiff, in the simulator only) as a longer one: the same walk, the gains
+// untouched.
+TEST(ControllerWalk, ZmpLagEstimateSeesSofterServosAsALongerLag) {
+  Eigen::Vector2d lag[2];
+  for (int k = 0; k < 2; ++k) {
+    SimRig rig("scenarios/paper_flat.yaml");
+    rig.scenario.world.plant.servo_stiffness_scale = k == 0 ? 1.0 : 0.5;
+    run::EpisodeResult r;
+    expectPaperFlatWalk(rig, r);
+    const ControllerTelemetry& tel = rig.controller().telemetry();
+    EXPECT_TRUE(tel.zmp_lag_confident[0] && tel.zmp_lag_confident[1]);
+    lag[k] = tel.zmp_lag_estimate_s;
+    for (int axis = 0; axis < 2; ++axis) {
+      EXPECT_GT(lag[k][axis], 0.01) << "servo scale " << (k == 0 ? 1.0 : 0.5) << ", axis " << axis;
+      EXPECT_LT(lag[k][axis], 0.3) << "servo scale " << (k == 0 ? 1.0 : 0.5) << ", axis " << axis;
+    }
+  }
+  EXPECT_GT(lag[1].x(), 1.3 * lag[0].x());
+  EXPECT_GT(lag[1].y(), 1.3 * lag[0].y());
+}
+
 // A robot whose legs have no closed form (HRP-4 with both hip roll axes moved 2 cm
 // forward, so that the hip axes no longer meet; simulator and controller from the same
 // URDF) walks as well, on the numerical whole-body solve alone.

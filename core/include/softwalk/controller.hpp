@@ -34,6 +34,7 @@
 #include "softwalk/support_area.hpp"
 #include "softwalk/walking_pattern.hpp"
 #include "softwalk/whole_body_ik.hpp"
+#include "softwalk/zmp_lag_estimator.hpp"
 
 #include <complex>
 #include <cstdint>
@@ -125,6 +126,10 @@ struct ControllerTelemetry {
   int steps_adjusted = 0;   ///< swings whose landing step adjustment moved, since init
   int early_touchdowns = 0;  ///< swings ended by an early touch-down, since init
   SupportBox support_box_world;  ///< the same rectangles' axis-aligned bounding box
+  /// Online estimate of the lag of the measured ZMP behind the realised control ZMP, per
+  /// world axis (zmp_lag_estimator.hpp) [s]; observed only, the gains keep their T_p.
+  Eigen::Vector2d zmp_lag_estimate_s = Eigen::Vector2d::Zero();
+  std::array<bool, 2> zmp_lag_confident{false, false};
 };
 
 // The telemetry is copied into fixed-size snapshots inside the tick: no member may own memory.
@@ -239,6 +244,7 @@ class Controller {
   std::array<Eigen::Isometry3d, 2> contact_pose_world_{Eigen::Isometry3d::Identity(),
                                                        Eigen::Isometry3d::Identity()};
   StancePhase expected_phase_ = StancePhase::DoubleSupport;
+  std::array<ZmpLagEstimator, 2> zmp_lag_{};  ///< world x, y
   ControllerTelemetry telemetry_;
 };
 

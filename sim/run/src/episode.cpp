@@ -198,6 +198,11 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   if (controller.config().walk.enabled)
     summary.set("walk_size_scale", controller.config().walk.size_scale);
   summary.set("stabilizer", controller.config().stabilizer_enabled);
+  if (controller.config().stabilizer_enabled)
+    summary.setObject("zmp_lag_estimate", {{"x_s", tel.zmp_lag_estimate_s.x()},
+                                           {"y_s", tel.zmp_lag_estimate_s.y()},
+                                           {"x_confident", tel.zmp_lag_confident[0] ? 1.0 : 0.0},
+                                           {"y_confident", tel.zmp_lag_confident[1] ? 1.0 : 0.0}});
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
   if (safety.event_count > 0) {
