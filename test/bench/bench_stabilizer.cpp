@@ -1,9 +1,11 @@
 // The paper's three layers, one at a time and chained, on an HRP-4-sized problem 100 m from
 // the origin, with inputs that change every iteration so no branch is predicted for free.
 #include "softwalk/stabilizer.hpp"
+#include "softwalk/zmp_lag_estimator.hpp"
 
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -58,6 +60,25 @@ void BM_ZmpComTracking(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_ZmpComTracking);
+
+// The controller's per-tick cost of the online lag estimate: both axes (issue 15 allows
+// 2 us for estimate and adaptation together).
+void BM_ZmpLagEstimatorBothAxes(benchmark::State& st) {
+  std::array<ZmpLagEstimator, 2> lag;
+  for (auto& l : lag) l.configure(ZmpLagEstimatorConfig{});
+  const auto inputs = benchInputs();
+  size_t k = 0;
+  for (auto _ : st) {
+    const StabilizerInput& in = inputs[k++ & 255];
+    for (int axis = 0; axis < 2; ++axis) {
+      const ZmpLagSample sample = lag[static_cast<size_t>(axis)].update(
+          in.measured.zmp_pos_world[axis], in.desired.zmp_pos_world[axis], (k & 63) != 0);
+      benchmark::DoNotOptimize(sample);
+    }
+    benchmark::DoNotOptimize(lag[0].lag_s());
+  }
+}
+BENCHMARK(BM_ZmpLagEstimatorBothAxes);
 
 void BM_SoleAdmittance(benchmark::State& st) {
   SoleAdmittance admittance;
