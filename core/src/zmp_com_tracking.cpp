@@ -145,6 +145,7 @@ void ZmpComTracker::reset() noexcept {
   window_sum_.setZero();
   fresh_sum_.setZero();
   fresh_count_ = 0;
+  integral_scale_.setOnes();
   integral_used_.setZero();
   com_error_.setZero();
   last_output_.setZero();
@@ -159,7 +160,8 @@ ZmpComStatus ZmpComTracker::setPoles(const ZmpComPoles& poles) noexcept {
                            gravity_m_s2_, g[static_cast<size_t>(a)]) != ZmpComStatus::Ok)
       return ZmpComStatus::InvalidParameter;
   poles_ = poles;
-  gains_ = g;
+  setGainsBumpless(0, g[0]);
+  setGainsBumpless(1, g[1]);
   return ZmpComStatus::Ok;
 }
 
@@ -170,7 +172,7 @@ ZmpComStatus ZmpComTracker::setZmpLag(int axis, double zmp_lag_s) noexcept {
   if (computeZmpComGains(poles_, com_height_m_, zmp_lag_s, gravity_m_s2_, g) != ZmpComStatus::Ok)
     return ZmpComStatus::InvalidParameter;
   zmp_lag_s_[static_cast<size_t>(axis)] = zmp_lag_s;
-  gains_[static_cast<size_t>(axis)] = g;
+  setGainsBumpless(axis, g);
   return ZmpComStatus::Ok;
 }
 
@@ -180,7 +182,8 @@ ZmpComStatus ZmpComTracker::setZmpLag(double zmp_lag_s) noexcept {
   if (computeZmpComGains(poles_, com_height_m_, zmp_lag_s, gravity_m_s2_, g) != ZmpComStatus::Ok)
     return ZmpComStatus::InvalidParameter;
   zmp_lag_s_ = {{zmp_lag_s, zmp_lag_s}};
-  gains_ = {{g, g}};
+  setGainsBumpless(kAxisX, g);
+  setGainsBumpless(kAxisY, g);
   return ZmpComStatus::Ok;
 }
 
@@ -192,8 +195,19 @@ ZmpComStatus ZmpComTracker::setComHeight(double com_height_m) noexcept {
                            gravity_m_s2_, g[static_cast<size_t>(a)]) != ZmpComStatus::Ok)
       return ZmpComStatus::InvalidParameter;
   com_height_m_ = com_height_m;
-  gains_ = g;
+  setGainsBumpless(0, g[0]);
+  setGainsBumpless(1, g[1]);
   return ZmpComStatus::Ok;
+}
+
+void ZmpComTracker::setGainsBumpless(int axis, const ZmpComGains& gains) noexcept {
+  // Bumpless transfer: the integral term k_i v of eq. (6) keeps its value across the
+  // change. v is stored divided by a per-axis scale (the window's increments, its sums),
+  // so rescaling v is one multiplication, not a pass over the window.
+  const auto a = static_cast<size_t>(axisIndex(axis));
+  const double ki_old = gains_[a].ki;
+  if (ki_old != 0.0 && gains.ki != 0.0) integral_scale_[static_cast<Eigen::Index>(a)] *= ki_old / gains.ki;
+  gains_[a] = gains;
 }
 
 ZmpComStatus ZmpComTracker::setWindow(double window_s) noexcept {
@@ -262,7 +276,9 @@ ZmpComResult ZmpComTracker::update(const ZmpComState2d& desired,
   // Integrator, eq. (5) with v' = x_com - x_com^d (DESIGN.md section 3), rectangle rule:
   // the increment of this tick is included in the v used by this tick.
   com_error_ = measured.com_pos_world - desired.com_pos_world;
-  const Eigen::Vector2d increment = dt_s_ * com_error_;
+  // Stored in units of v / integral_scale_ (setGainsBumpless); exactly v while no gain
+  // has changed (the scale is 1).
+  const Eigen::Vector2d increment = (dt_s_ * com_error_).cwiseQuotient(integral_scale_);
   Eigen::Vector2d v;
   if (anti_windup_ == ZmpComAntiWindup::SlidingWindow) {
     // The increment written window_ticks_ ticks ago leaves the window now. When the window
@@ -283,15 +299,15 @@ ZmpComResult ZmpComTracker::update(const ZmpComState2d& desired,
       fresh_sum_.setZero();
       fresh_count_ = 0;
     }
-    v = window_sum_;
+    v = window_sum_.cwiseProduct(integral_scale_);
   } else {
     window_sum_ += increment;
-    v = window_sum_;
+    v = window_sum_.cwiseProduct(integral_scale_);
   }
   // The bound applies to the value the law uses; in Clamp mode it is also the state.
   const double lim = integral_limit_m_s_;
   v = v.cwiseMax(-lim).cwiseMin(lim);
-  if (anti_windup_ == ZmpComAntiWindup::Clamp) window_sum_ = v;
+  if (anti_windup_ == ZmpComAntiWindup::Clamp) window_sum_ = v.cwiseQuotient(integral_scale_);
   integral_used_ = v;
 
   // Control law, eq. (6): x_zmp^c = K_l x^d - K_r x - k_i v, per axis.

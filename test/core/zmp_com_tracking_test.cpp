@@ -623,6 +623,20 @@ TEST(ZmpComRuntime, ChangesTakeEffectWithoutReallocation) {
   };
   for (int k = 0; k < 150; ++k) tick(1e-4);
 
+  // Window: shrinking and growing, the sum covers exactly the new window of stored history
+  // (before any gain change: after one, v is rescaled, ZmpComRuntime.GainChangesAreBumpless).
+  for (double w : {0.1, 0.75, 0.4}) {
+    ASSERT_EQ(t.setWindow(w), ZmpComStatus::Ok);
+    const int n = t.windowTicks();
+    EXPECT_EQ(n, static_cast<int>(std::lround(w / cfg.dt_s)));
+    tick(2e-4);
+    tick(-1e-4);
+    Eigen::Vector2d brute = Eigen::Vector2d::Zero();
+    for (int j = static_cast<int>(inc.size()) - n; j < static_cast<int>(inc.size()); ++j)
+      brute += inc[static_cast<size_t>(j)];
+    EXPECT_LT((t.integral() - brute).cwiseAbs().maxCoeff(), 1e-15) << "window " << w;
+  }
+
   // T_p on one axis: the gains are those of the new T_p and the law uses them.
   ASSERT_EQ(t.setZmpLag(ZmpComTracker::kAxisY, 0.05), ZmpComStatus::Ok);
   ZmpComGains gy;
@@ -653,19 +667,6 @@ TEST(ZmpComRuntime, ChangesTakeEffectWithoutReallocation) {
     EXPECT_TRUE(eigenvaluesMatch(es2.eigenvalues(), fast)) << "axis " << a;
   }
 
-  // Window: shrinking and growing, the sum covers exactly the new window of stored history.
-  for (double w : {0.1, 0.75, 0.4}) {
-    ASSERT_EQ(t.setWindow(w), ZmpComStatus::Ok);
-    const int n = t.windowTicks();
-    EXPECT_EQ(n, static_cast<int>(std::lround(w / cfg.dt_s)));
-    tick(2e-4);
-    tick(-1e-4);
-    Eigen::Vector2d brute = Eigen::Vector2d::Zero();
-    for (int j = static_cast<int>(inc.size()) - n; j < static_cast<int>(inc.size()); ++j)
-      brute += inc[static_cast<size_t>(j)];
-    EXPECT_LT((t.integral() - brute).cwiseAbs().maxCoeff(), 1e-15) << "window " << w;
-  }
-
   // Refused changes leave everything as it was.
   const ZmpComGains before = t.gains(ZmpComTracker::kAxisX);
   EXPECT_EQ(t.setWindow(1.5), ZmpComStatus::InvalidParameter);
@@ -680,6 +681,45 @@ TEST(ZmpComRuntime, ChangesTakeEffectWithoutReallocation) {
   // The window storage never moved (sized once at init).
   EXPECT_EQ(t.windowStorage(), storage);
   EXPECT_EQ(t.maxWindowTicks(), 200);
+}
+
+// A change of T_p (online adaptation changes it every tick) keeps the integral term k_i v
+// of eq. (6) continuous: with the state on its reference, the control ZMP is the reference
+// minus k_i v, the same before and after a T_p that doubles k_i; and later increments
+// still add at the new gain's scale.
+TEST(ZmpComRuntime, GainChangesAreBumpless) {
+  for (const auto mode : {ZmpComAntiWindup::SlidingWindow, ZmpComAntiWindup::Clamp}) {
+    const char* name = mode == ZmpComAntiWindup::Clamp ? "clamp" : "sliding window";
+    ZmpComTrackingConfig cfg;
+    cfg.anti_windup = mode;
+    cfg.window_s = 1.0;  // 200 ticks: nothing leaves the window in this test
+    ZmpComTracker t;
+    t.init(cfg);
+    const ZmpComState2d des = restingReference(Eigen::Vector2d(0.3, -0.1));
+    ZmpComState2d meas = des;
+    meas.com_pos_world += Eigen::Vector2d(0.01, -0.02);
+    for (int k = 0; k < 50; ++k) t.update(des, meas);
+    const ZmpComResult before = t.update(des, des);  // on the reference: -k_i v only
+    const Eigen::Vector2d term_before = before.zmp_control_world - des.zmp_pos_world;
+    ASSERT_GT(term_before.cwiseAbs().minCoeff(), 1e-4);  // the integral acts
+    const double ki_before = t.gains(ZmpComTracker::kAxisX).ki;
+    ASSERT_EQ(t.setZmpLag(0.22), ZmpComStatus::Ok);
+    ASSERT_NEAR(t.gains(ZmpComTracker::kAxisX).ki, 2.0 * ki_before, 1e-12);  // a real change
+    const ZmpComResult after = t.update(des, des);
+    EXPECT_LT((after.zmp_control_world - before.zmp_control_world).norm(), 1e-12) << name;
+    // v was halved, so that k_i v stayed.
+    EXPECT_NEAR(t.integral().x() * t.gains(ZmpComTracker::kAxisX).ki, -term_before.x(), 1e-12);
+    // A new increment adds dt e to v, at the new gain.
+    const Eigen::Vector2d v0 = t.integral();
+    t.update(des, meas);
+    EXPECT_LT((t.integral() - v0 - cfg.dt_s * (meas.com_pos_world - des.com_pos_world)).norm(), 1e-12) << name;
+    // Back and forth many times: the integral term comes back to where it was.
+    const ZmpComResult pre = t.update(des, des);
+    for (int k = 0; k < 1000; ++k) ASSERT_EQ(t.setZmpLag(k % 2 ? 0.0275 : 1.0), ZmpComStatus::Ok);
+    ASSERT_EQ(t.setZmpLag(0.22), ZmpComStatus::Ok);
+    const ZmpComResult back = t.update(des, des);
+    EXPECT_LT((back.zmp_control_world - pre.zmp_control_world).norm(), 1e-12) << name;
+  }
 }
 
 // ---------------------------------------------------------------------------------------

@@ -126,7 +126,9 @@ class ZmpComTracker {
   ZmpComResult update(const ZmpComState2d& desired, const ZmpComState2d& measured) noexcept;
 
   /// Run-time changes: O(1) (setWindow: O(window ticks)), no allocation. On
-  /// InvalidParameter nothing changes.
+  /// InvalidParameter nothing changes. A change of gains is bumpless: the integrator state
+  /// v is rescaled so that the integral term k_i v is the same before and after (online
+  /// T_p adaptation changes the gains every tick).
   ZmpComStatus setPoles(const ZmpComPoles& poles) noexcept;
   ZmpComStatus setZmpLag(double zmp_lag_s) noexcept;            ///< both axes
   ZmpComStatus setZmpLag(int axis, double zmp_lag_s) noexcept;  ///< one axis (re-identified)
@@ -160,6 +162,7 @@ class ZmpComTracker {
  private:
   static int axisIndex(int axis) { return axis == kAxisY ? 1 : 0; }
   void recomputeWindowSum() noexcept;
+  void setGainsBumpless(int axis, const ZmpComGains& gains) noexcept;
 
   // Constant after init (the "model").
   bool initialised_ = false;
@@ -183,6 +186,8 @@ class ZmpComTracker {
   Eigen::Vector2d window_sum_ = Eigen::Vector2d::Zero();   ///< running sum, O(1) update
   Eigen::Vector2d fresh_sum_ = Eigen::Vector2d::Zero();    ///< sum since the last refresh
   int fresh_count_ = 0;           ///< increments in fresh_sum_
+  /// v = integral_scale_ * (the stored sums): the bumpless rescaling of a gain change.
+  Eigen::Vector2d integral_scale_ = Eigen::Vector2d::Ones();
   Eigen::Vector2d integral_used_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d com_error_ = Eigen::Vector2d::Zero();
   Eigen::Vector2d last_output_ = Eigen::Vector2d::Zero();
