@@ -18,7 +18,7 @@ target_compile_definitions(softwalk_run PRIVATE
 # simulator as its bridge), the fault verdict and the simulator-as-bridge mode (MuJoCo).
 # runScenario() is softwalk-sim's work as a function (episodes, the fault campaign, the log,
 # live telemetry and rendering).
-add_library(softwalk_run_sim STATIC src/sim_backends.cpp src/sim_episode.cpp src/push_schedule.cpp)
+add_library(softwalk_run_sim STATIC src/sim_backends.cpp src/sim_episode.cpp src/push_schedule.cpp src/plant_changes.cpp)
 add_library(softwalk::run_sim ALIAS softwalk_run_sim)
 target_link_libraries(softwalk_run_sim
   PUBLIC softwalk_run softwalk_hal_mujoco softwalk_can_emulator

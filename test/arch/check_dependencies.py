@@ -7,7 +7,7 @@
    hal/include) and third-party headers; never MuJoCo, LCM or yaml-cpp outside core/yaml
    and core/src/config.
 3. The MuJoCo-free libraries of sim/ (scenario, telemetry, run but its softwalk_run_sim files
-   sim_backends, sim_episode and push_schedule) include
+   sim_backends, sim_episode, push_schedule and plant_changes) include
    no MuJoCo header and no header of the MuJoCo targets.
 4. No include cycle between the project's files.
 Exits 1 naming every violation."""
@@ -75,7 +75,7 @@ for f in files:
                 errors.append(f"{f}: only the configuration code of core/ reads YAML ({inc})")
             if dep and not (dep.startswith("core/") or dep.startswith("hal/include/")):
                 errors.append(f"{f}: core/ must not include {inc} ({dep})")
-        if f.startswith(mujoco_free_sim) and not os.path.basename(f).startswith(("sim_backends", "sim_episode", "push_schedule")):
+        if f.startswith(mujoco_free_sim) and not os.path.basename(f).startswith(("sim_backends", "sim_episode", "push_schedule", "plant_changes")):
             if inc.startswith("mujoco/") or (dep and dep.startswith(mujoco_targets)):
                 errors.append(f"{f}: a MuJoCo-free library must not include {inc}")
 

@@ -440,6 +440,19 @@ double MujocoHal::servoTorque(size_t a) const {
   return actuator - s.kd_now * data_->qvel[s.dof_adr];
 }
 
+bool MujocoHal::scaleServoGains(double kp_factor, double kd_factor) {
+  if (!(kp_factor > 0.0 && kp_factor <= 1.0 && kd_factor >= 0.0 && kd_factor <= 1.0) || !model_ ||
+      servos_.size() != world_.joints.size())
+    return false;
+  for (size_t a = 0; a < servos_.size(); ++a) {
+    Servo& s = servos_[a];
+    s.kp = world_.joints[a].servo.kp_Nm_per_rad * kp_factor;
+    s.kd = world_.joints[a].servo.kd_Nms_per_rad * kd_factor;
+    setServoGain(a, s.mode);
+  }
+  return true;
+}
+
 void MujocoHal::setServoGains(ServoMode mode) {
   for (size_t a = 0; a < servos_.size(); ++a) setServoGain(a, mode);
 }

@@ -316,6 +316,9 @@ int runSimulatorBridge(const sim::SimScenario& scenario, const BridgeOptions& op
     return fail(scenario.path + ": disturbances.pushes are applied by softwalk-sim's own episode (their walk "
                 "triggers read its controller): not with --bridge",
                 kExitUsage);
+  if (!scenario.world.plant.servo_changes.empty())
+    return fail(scenario.path + ": plant.servo_changes are applied by softwalk-sim's own episode: not with --bridge",
+                kExitUsage);
   std::unique_ptr<KinematicModel> model;
   Controller posture;  // only for the half-sitting posture of the start
   try {

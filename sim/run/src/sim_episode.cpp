@@ -2,6 +2,7 @@
 
 #include "renderer.hpp"
 
+#include "softwalk/run/plant_changes.hpp"
 #include "softwalk/run/push_schedule.hpp"
 
 #include "softwalk/hal/safety_filter.hpp"
@@ -52,9 +53,14 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
     std::string push_error;
     if (!pushes.init(scenario, sim, push_error)) return fail(push_error, kExitUsage);
   }
+  PlantChangeSchedule plant_changes;
+  plant_changes.init(scenario, sim);
   EpisodeOptions eo;
-  if (!pushes.empty())
-    eo.before_tick = [&] { pushes.beforeTick(loop.controller().telemetry(), sim.data()->time); };
+  if (!pushes.empty() || !plant_changes.empty())
+    eo.before_tick = [&] {
+      pushes.beforeTick(loop.controller().telemetry(), sim.data()->time);
+      plant_changes.beforeTick(sim.data()->time);
+    };
   eo.run_s = scenario.duration_s;
   if (fault) eo.run_s = std::min(eo.run_s, fault->at_s + scenario.can.episode_after_s);
   eo.stop_on_fall = fault == nullptr;  // a fault episode goes on: the safe state matters
@@ -126,6 +132,7 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
   pushes.clear();
   summarizeEpisode(loop, scenario, opt.seed, r, summary);
   pushes.summarize(r.fell, r.fell_at_s, summary);
+  plant_changes.summarize(summary);
   if (!opt.overrides.empty()) summary.setStrings("overrides", opt.overrides);
   ok = fault ? judgeFaultEpisode(loop, *backend, *fault, r, summary) : r.completed;
   if (!r.failure.empty()) summary.set("failure", r.failure);

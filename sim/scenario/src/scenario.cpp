@@ -98,6 +98,18 @@ class WorldKeys final : public ScenarioExtension {
     p.servo_stiffness_scale = plant.getDouble("servo_stiffness_scale", 1.0, 0.01, 100.0);
     p.servo_damping_scale = plant.getDouble("servo_damping_scale", 1.0, 0.0, 100.0);
     p.friction_scale = plant.getDouble("friction_scale", 1.0, 0.01, 10.0);
+    if (plant.has("servo_changes")) {
+      for (auto& r : plant.getMappingList("servo_changes")) {
+        PlantOptions::ServoChange c;
+        c.at_s = r.getDouble("at_s", 0.0, 3600.0);
+        c.stiffness_scale = r.getDouble("stiffness_scale", p.servo_stiffness_scale, 0.01, p.servo_stiffness_scale);
+        c.damping_scale = r.getDouble("damping_scale", p.servo_damping_scale, 0.0, p.servo_damping_scale);
+        if (!p.servo_changes.empty() && c.at_s < p.servo_changes.back().at_s)
+          r.fail("at_s", "times in increasing order", std::to_string(c.at_s));
+        r.finish();
+        p.servo_changes.push_back(c);
+      }
+    }
     plant.finish();
   }
 

@@ -94,6 +94,11 @@ class MujocoHal final : public RobotHal, public GroundTruthSource {
                                JointCommand& applied);
   /// Fills `out` from the current simulation state (no allocation).
   void groundTruth(SimGroundTruth& out) const override;
+  /// Plant change during an episode (scenario plant.servo_changes): every servo's kp and kd
+  /// become the simulated robot's (world().joints, i.e. after the plant's initial scales)
+  /// times these factors, in whatever mode it is. Factors > 1 are refused (false): the
+  /// physics step was checked against the initial servos.
+  bool scaleServoGains(double kp_factor, double kd_factor);
 
   /// Direct access for the harness and tests. write() relies on mjData being forwarded at
   /// the current state: after editing qpos/qvel (or anything before the acceleration

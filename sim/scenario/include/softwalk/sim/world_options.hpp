@@ -167,9 +167,20 @@ struct PlantOptions {
   double servo_stiffness_scale = 1.0;  ///< every servo's kp
   double servo_damping_scale = 1.0;    ///< every servo's kd
   double friction_scale = 1.0;         ///< the sole-ground friction coefficient
+  /// A change of every servo's gains during the episode (`plant.servo_changes[i]`): from
+  /// at_s on, kp and kd are the description's times these factors (replacing
+  /// servo_stiffness_scale / servo_damping_scale). A drop only: at most the initial scales,
+  /// since the physics step was checked against the initial servos.
+  struct ServoChange {
+    double at_s = 0.0;
+    double stiffness_scale = 1.0;
+    double damping_scale = 1.0;
+  };
+  std::vector<ServoChange> servo_changes;  ///< in time order
   bool perturbed() const {
     return mass_scale != 1.0 || !link_mass_scale.empty() || !com_offset_m.empty() || sole_stiffness_scale != 1.0 ||
-           servo_stiffness_scale != 1.0 || servo_damping_scale != 1.0 || friction_scale != 1.0;
+           servo_stiffness_scale != 1.0 || servo_damping_scale != 1.0 || friction_scale != 1.0 ||
+           !servo_changes.empty();
   }
 };
 
