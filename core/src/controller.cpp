@@ -172,13 +172,18 @@ void Controller::init(const KinematicModel& model, const RobotDescription& robot
     throw std::invalid_argument("identified zmp_lag.y_s is not a valid ZMP lag");
   }
   ik_.init(model, robot, model_.ik);
+  if (!config_.zmp_lag_adaptation.valid())
+    throw std::invalid_argument(
+        "zmp_lag_adaptation: design_ratio_x, design_ratio_y, min_s, max_s and max_log_rate_per_s must be "
+        "finite and > 0, min_s <= max_s");
   for (int axis = 0; axis < 2; ++axis) {
-    ZmpLagEstimatorConfig lag;
+    ZmpLagEstimatorConfig lag = config_.zmp_lag_estimator;
     lag.dt_s = model_.control_period_s;
     lag.initial_lag_s = std::clamp(stabilizer_.zmpCom().zmpLag(axis), lag.min_lag_s, lag.max_lag_s);
     if (!zmp_lag_[static_cast<size_t>(axis)].configure(lag))
-      throw std::invalid_argument("the ZMP-lag estimator refuses control_period_s " +
-                                  std::to_string(model_.control_period_s));
+      throw std::invalid_argument("zmp_lag_estimator: a value is out of range (forgetting in (0, 1], "
+                                  "excitation and information >= 0, 0 < min_lag_s < max_lag_s) or the "
+                                  "control period " + std::to_string(model_.control_period_s) + " s is not usable");
   }
 
   // The walk, in the nominal stance's frame; streamed into the WPG when walking starts.
@@ -403,7 +408,22 @@ void Controller::balance() noexcept {
       lag.update(est.zmp_world[axis], telemetry_.stabilizer.zmp_feasible_world[axis], lag_valid);
       telemetry_.zmp_lag_estimate_s[axis] = lag.lag_s();
       telemetry_.zmp_lag_confident[static_cast<size_t>(axis)] = lag.confident();
+      // Only while walking: standing, the ZMP moves by noise and the start's blend, a few
+      // millimetres that can make the estimate confident at a meaningless value (sagittal
+      // 0.005 s, the bound, at the start of brisk_gravel), which the law would follow.
+      if (config_.zmp_lag_adaptation.enabled && state_ == ControllerState::Walking) {
+        // The gains of the next tick (bumpless: ZmpComTracker keeps k_i v continuous). A
+        // refused value (it cannot be: the law's output is finite and positive) keeps the old.
+        ZmpComTracker& tracker = stabilizer_.zmpCom();
+        const double design = adaptZmpLag(config_.zmp_lag_adaptation, axis, tracker.zmpLag(axis), lag.lag_s(),
+                                          lag.confident(), model_.control_period_s);
+        if (design != tracker.zmpLag(axis)) tracker.setZmpLag(axis, design);
+      }
     }
+  }
+  for (int axis = 0; axis < 2; ++axis) {
+    telemetry_.zmp_lag_design_s[axis] = stabilizer_.zmpCom().zmpLag(axis);
+    telemetry_.zmp_com_gains[static_cast<size_t>(axis)] = stabilizer_.zmpCom().gains(axis);
   }
 
   WholeBodyIkTargets targets;

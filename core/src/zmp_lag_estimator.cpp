@@ -97,4 +97,26 @@ double ZmpLagEstimator::lag_standard_error_s() const noexcept {
   return config_.dt_s / (a * l * l) * std::sqrt(std::max(variance(), 0.0));
 }
 
+bool ZmpLagAdaptationConfig::valid() const noexcept {
+  return std::isfinite(design_ratio_x) && design_ratio_x > 0.0 && std::isfinite(design_ratio_y) &&
+         design_ratio_y > 0.0 && std::isfinite(min_lag_s) && min_lag_s > 0.0 &&
+         std::isfinite(max_lag_s) && max_lag_s >= min_lag_s && std::isfinite(max_log_rate_per_s) &&
+         max_log_rate_per_s > 0.0;
+}
+
+double adaptZmpLag(const ZmpLagAdaptationConfig& config, int axis, double current_s, double estimate_s,
+                   bool confident, double dt_s) noexcept {
+  if (!confident || !std::isfinite(estimate_s) || !(estimate_s > 0.0) || !(current_s > 0.0) ||
+      !std::isfinite(current_s))
+    return current_s;
+  const double ratio = axis == 1 ? config.design_ratio_y : config.design_ratio_x;
+  const double target = std::clamp(ratio * estimate_s, config.min_lag_s, config.max_lag_s);
+  // Rate limit in ln T_p: the gains are affine in T_p, a relative bound treats a start at
+  // 0.03 s and one at 1 s alike.
+  const double max_step = config.max_log_rate_per_s * dt_s;
+  const double step = std::clamp(std::log(target / current_s), -max_step, max_step);
+  // A start outside the bounds comes in at the rate limit too, not in one jump.
+  return current_s * std::exp(step);
+}
+
 }  // namespace softwalk

@@ -11,6 +11,20 @@ namespace {
 
 constexpr int kTicks = 10000;
 
+// kTicks ticks of the running rig, counting what the controller's update allocates.
+void countTickAllocations(SimRig& rig, std::size_t& allocations) {
+  for (int k = 0; k < kTicks; ++k) {
+    ASSERT_EQ(rig.loop.read(), hal::HalStatus::Ok) << rig.loop.hal().lastError();
+    {
+      CountAllocations scope;
+      rig.loop.update();
+      allocations += scope.count();
+    }
+    bool serviced = true;
+    ASSERT_NE(rig.loop.write(serviced), hal::HalStatus::Error) << rig.loop.hal().lastError();
+  }
+}
+
 TEST(Allocations, ControllerTickStandingAndWalking) {
   SimRig rig("scenarios/paper_flat.yaml");
   rig.scenario.controller.walk.parameters.num_steps = 18;  // walking for most of the 50 s
@@ -51,18 +65,24 @@ TEST(Allocations, ControllerTickWithStepAdjustment) {
   ASSERT_TRUE(rig.start()) << rig.error;
 
   std::size_t allocations = 0;
-  for (int k = 0; k < kTicks; ++k) {
-    ASSERT_EQ(rig.loop.read(), hal::HalStatus::Ok) << rig.loop.hal().lastError();
-    {
-      CountAllocations scope;
-      rig.loop.update();
-      allocations += scope.count();
-    }
-    bool serviced = true;
-    ASSERT_NE(rig.loop.write(serviced), hal::HalStatus::Error) << rig.loop.hal().lastError();
-  }
+  ASSERT_NO_FATAL_FAILURE(countTickAllocations(rig, allocations));
   EXPECT_EQ(allocations, 0u);
   EXPECT_GT(rig.controller().telemetry().steps_adjusted, 0) << "the count must cover adjusted steps";
+}
+
+// Online T_p: the estimate and the gains recomputed every tick (bumpless), from a wrong
+// start so that the gains do move.
+TEST(Allocations, ControllerTickWithZmpLagAdaptation) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  rig.scenario.controller.walk.parameters.num_steps = 8;
+  rig.scenario.controller.stabilizer.zmp_com.zmp_lag_s = 0.0275;
+  rig.scenario.controller.zmp_lag_adaptation.enabled = true;
+  ASSERT_TRUE(rig.start()) << rig.error;
+
+  std::size_t allocations = 0;
+  ASSERT_NO_FATAL_FAILURE(countTickAllocations(rig, allocations));
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_GT(rig.controller().telemetry().zmp_lag_design_s.minCoeff(), 0.1) << "the gains must have moved";
 }
 
 }  // namespace

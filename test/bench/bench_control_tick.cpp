@@ -64,7 +64,8 @@ BENCHMARK(BM_WholeBodyIK);
 void BM_WholeBodyIKClosedForm(benchmark::State& st) { runWholeBodyIk(st, true); }
 BENCHMARK(BM_WholeBodyIKClosedForm);
 
-void runControlTick(benchmark::State& st, bool step_adjustment) {
+void runControlTick(benchmark::State& st, bool step_adjustment, bool adaptive_tp = false,
+                    double adaptation_rate_per_s = 1.0) {
   test::SimRig rig("scenarios/paper_gravel.yaml");
   rig.scenario.controller.walk.parameters.num_steps = 400;  // mid-walk for the whole benchmark
   rig.scenario.controller.walk.parameters.dsp_duration_s = 0.3;
@@ -79,6 +80,10 @@ void runControlTick(benchmark::State& st, bool step_adjustment) {
     rig.scenario.controller.step_adjustment.minimal_step = false;
     rig.scenario.controller.stabilizer.distribution.whole_hull = true;
   }
+  // Online T_p: the gains recomputed from the lag estimate every tick (issue 15 allows
+  // 2 us for the estimate and the adaptation together).
+  rig.scenario.controller.zmp_lag_adaptation.enabled = adaptive_tp;
+  rig.scenario.controller.zmp_lag_adaptation.max_log_rate_per_s = adaptation_rate_per_s;
   if (!rig.start()) {
     st.SkipWithError(rig.error.c_str());
     return;
@@ -101,6 +106,17 @@ void runControlTick(benchmark::State& st, bool step_adjustment) {
 
 void BM_ControlTick(benchmark::State& st) { runControlTick(st, false); }
 BENCHMARK(BM_ControlTick)->UseManualTime()->Iterations(4000);
+
+/// The same walk with the ZMP-COM gains adapted online (controller.zmp_lag_adaptation).
+void BM_ControlTickAdaptiveTp(benchmark::State& st) { runControlTick(st, false, true); }
+BENCHMARK(BM_ControlTickAdaptiveTp)->UseManualTime()->Iterations(4000);
+
+/// The adaptation's own cost: the law and the new gains every tick, but at a rate bound of
+/// 1e-3 / s the gains hardly move, so the walk (and the kinematics' work) is
+/// BM_ControlTick's. The difference to BM_ControlTick is what the adaptation adds; that of
+/// BM_ControlTickAdaptiveTp also holds the different walk the adapted gains make.
+void BM_ControlTickAdaptiveTpSameWalk(benchmark::State& st) { runControlTick(st, false, true, 1e-3); }
+BENCHMARK(BM_ControlTickAdaptiveTpSameWalk)->UseManualTime()->Iterations(4000);
 
 /// The same walk with step adjustment on and adjusting every swing, and the whole hull.
 void BM_ControlTickStepAdjustment(benchmark::State& st) { runControlTick(st, true); }

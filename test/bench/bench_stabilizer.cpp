@@ -80,6 +80,31 @@ void BM_ZmpLagEstimatorBothAxes(benchmark::State& st) {
 }
 BENCHMARK(BM_ZmpLagEstimatorBothAxes);
 
+// The estimate and the adaptation together, as the tick runs them with
+// zmp_lag_adaptation on: per axis the estimator's update, the law, and the tracker's
+// closed-form gains for the new T_p (bumpless).
+void BM_ZmpLagAdaptationBothAxes(benchmark::State& st) {
+  std::array<ZmpLagEstimator, 2> lag;
+  for (auto& l : lag) l.configure(ZmpLagEstimatorConfig{});
+  ZmpComTracker tracker;
+  tracker.init(benchConfig().zmp_com);
+  ZmpLagAdaptationConfig adaptation;
+  adaptation.enabled = true;
+  const auto inputs = benchInputs();
+  size_t k = 0;
+  for (auto _ : st) {
+    const StabilizerInput& in = inputs[k++ & 255];
+    for (int axis = 0; axis < 2; ++axis) {
+      ZmpLagEstimator& l = lag[static_cast<size_t>(axis)];
+      l.update(in.measured.zmp_pos_world[axis], in.desired.zmp_pos_world[axis], (k & 63) != 0);
+      const double design = adaptZmpLag(adaptation, axis, tracker.zmpLag(axis), l.lag_s(), l.confident(), 0.005);
+      if (design != tracker.zmpLag(axis)) tracker.setZmpLag(axis, design);
+    }
+    benchmark::DoNotOptimize(tracker.gains(0));
+  }
+}
+BENCHMARK(BM_ZmpLagAdaptationBothAxes);
+
 void BM_SoleAdmittance(benchmark::State& st) {
   SoleAdmittance admittance;
   admittance.init(benchConfig().admittance);

@@ -188,6 +188,42 @@ TEST(Config, StepAdjustmentKeysLoadAndAreOffByDefault) {
   EXPECT_TRUE(contains(msg, "unknown key")) << msg;
 }
 
+TEST(Config, ZmpLagAdaptationAndServoChangesLoad) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  const sim::SimScenario base = sim::loadSimScenario(gravel);
+  EXPECT_FALSE(base.controller.zmp_lag_adaptation.enabled);
+  EXPECT_TRUE(base.world.plant.servo_changes.empty());
+  const sim::SimScenario s = sim::loadSimScenario(
+      gravel, {"controller.zmp_lag_adaptation={enabled: true, design_ratio_x: 12, design_ratio_y: 8, min_s: 0.1, max_s: 0.9, "
+               "max_log_rate_per_s: 0.5}",
+               "plant={servo_stiffness_scale: 0.8, servo_changes: [{at_s: 8, stiffness_scale: 0.4}, "
+               "{at_s: 12, stiffness_scale: 0.5, damping_scale: 0.5}]}"});
+  const ZmpLagAdaptationConfig& a = s.controller.zmp_lag_adaptation;
+  EXPECT_TRUE(a.enabled);
+  EXPECT_DOUBLE_EQ(a.design_ratio_x, 12.0);
+  EXPECT_DOUBLE_EQ(a.design_ratio_y, 8.0);
+  EXPECT_DOUBLE_EQ(a.min_lag_s, 0.1);
+  EXPECT_DOUBLE_EQ(a.max_lag_s, 0.9);
+  EXPECT_DOUBLE_EQ(a.max_log_rate_per_s, 0.5);
+  const auto& c = s.world.plant.servo_changes;
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_DOUBLE_EQ(c[0].at_s, 8.0);
+  EXPECT_DOUBLE_EQ(c[0].stiffness_scale, 0.4);
+  EXPECT_DOUBLE_EQ(c[0].damping_scale, 1.0);  // the initial scale
+  EXPECT_DOUBLE_EQ(c[1].damping_scale, 0.5);
+  EXPECT_TRUE(s.world.plant.perturbed());
+  std::string msg = errorWith(gravel, {"controller.zmp_lag_adaptation={min_s: 0.5, max_s: 0.2}"});
+  EXPECT_TRUE(contains(msg, "zmp_lag_adaptation.min_s")) << msg;
+  msg = errorWith(gravel, {"controller.zmp_lag_adaptation.gain=3"});
+  EXPECT_TRUE(contains(msg, "unknown key")) << msg;
+  // A rise of the servos past the initial ones is refused: the physics step was checked
+  // against those.
+  msg = errorWith(gravel, {"plant.servo_changes=[{at_s: 5, stiffness_scale: 1.5}]"});
+  EXPECT_TRUE(contains(msg, "servo_changes[0].stiffness_scale")) << msg;
+  msg = errorWith(gravel, {"plant.servo_changes=[{at_s: 5, stiffness_scale: 0.5}, {at_s: 2, stiffness_scale: 0.4}]"});
+  EXPECT_TRUE(contains(msg, "servo_changes[1].at_s")) << msg;
+}
+
 TEST(Config, BadPushesAndPlantKeysAreNamed) {
   const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
   std::string msg = errorWith(gravel, {"disturbances.pushes=[{at_s: 1, at: {step: 1}, impulse_Ns: [1, 0, 0]}]"});

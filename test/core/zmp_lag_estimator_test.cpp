@@ -164,5 +164,86 @@ TEST(ZmpLagEstimator, BoundsTheReportedLag) {
   EXPECT_DOUBLE_EQ(est.lag_s(), 0.5);
 }
 
+// The adaptation law: T_p* = clamp(ratio x estimate), approached at the log-rate bound,
+// held without confidence, and a start outside the bounds comes in without a jump.
+TEST(ZmpLagAdaptation, MovesTowardsTheRatioTimesTheEstimateAtTheRateBound) {
+  ZmpLagAdaptationConfig c;
+  c.enabled = true;
+  c.design_ratio_x = 10.0;
+  c.design_ratio_y = 5.0;
+  ASSERT_TRUE(c.valid());
+  const double step = c.max_log_rate_per_s * kDt;
+  // Each axis its own ratio: y settles at 5 x 0.03 s.
+  double ty = 0.15 * 1.001;
+  for (int k = 0; k < 10; ++k) ty = adaptZmpLag(c, 1, ty, 0.03, true, kDt);
+  EXPECT_DOUBLE_EQ(ty, 0.15);
+  // From 1 s towards 10 x 0.03 s = 0.3 s: one tick is exactly the rate bound in ln T_p.
+  double tp = adaptZmpLag(c, 0, 1.0, 0.03, true, kDt);
+  EXPECT_NEAR(std::log(1.0 / tp), step, 1e-12);
+  // ln(1 / 0.3) = 1.2 at 1 / s: there within 1.25 s, and stays.
+  tp = 1.0;
+  int ticks = 0;
+  while (std::abs(tp - 0.3) > 1e-12 && ticks < 10000) {
+    tp = adaptZmpLag(c, 0, tp, 0.03, true, kDt);
+    ++ticks;
+  }
+  EXPECT_NEAR(ticks * kDt, std::log(1.0 / 0.3) / c.max_log_rate_per_s, 2 * kDt);
+  EXPECT_DOUBLE_EQ(adaptZmpLag(c, 0, tp, 0.03, true, kDt), tp);
+  // Not confident, or an unusable estimate: held.
+  EXPECT_EQ(adaptZmpLag(c, 0, 0.4, 0.03, false, kDt), 0.4);
+  EXPECT_EQ(adaptZmpLag(c, 0, 0.4, std::nan(""), true, kDt), 0.4);
+  EXPECT_EQ(adaptZmpLag(c, 0, 0.4, -0.01, true, kDt), 0.4);
+  // The bounds clamp the target...
+  tp = 0.3;
+  for (int k = 0; k < 2000; ++k) tp = adaptZmpLag(c, 0, tp, 1.0, true, kDt);
+  EXPECT_DOUBLE_EQ(tp, c.max_lag_s);
+  for (int k = 0; k < 2000; ++k) tp = adaptZmpLag(c, 0, tp, 1e-4, true, kDt);
+  EXPECT_DOUBLE_EQ(tp, c.min_lag_s);
+  // ...and a start below them (0.0275 s < min 0.05 s) comes up at the rate bound.
+  tp = adaptZmpLag(c, 0, 0.0275, 1e-4, true, kDt);
+  EXPECT_NEAR(std::log(tp / 0.0275), step, 1e-12);
+}
+
+TEST(ZmpLagAdaptation, ConfigurationIsChecked) {
+  ZmpLagAdaptationConfig c;
+  EXPECT_TRUE(c.valid());
+  for (auto bad : {+[](ZmpLagAdaptationConfig& x) { x.design_ratio_x = 0.0; },
+                   +[](ZmpLagAdaptationConfig& x) { x.design_ratio_y = -1.0; },
+                   +[](ZmpLagAdaptationConfig& x) { x.min_lag_s = -0.1; },
+                   +[](ZmpLagAdaptationConfig& x) { x.max_lag_s = 0.01; },  // below min_lag_s
+                   +[](ZmpLagAdaptationConfig& x) { x.max_log_rate_per_s = std::nan(""); }}) {
+    ZmpLagAdaptationConfig b;
+    bad(b);
+    EXPECT_FALSE(b.valid());
+  }
+}
+
+// Closed on a first-order ZMP whose lag the loop itself lengthens (a stand-in for the walk:
+// measured lag = 0.015 s + 0.03 x design T_p, the slope the zmp_lag_sweep campaign shows
+// in y), estimator and law settle at the fixed point T = 10 (0.015 + 0.03 T), T = 0.214 s,
+// from both wrong starts (20 s: near the fixed point the estimate, 1.7 s of memory, leads).
+TEST(ZmpLagAdaptation, EstimatorAndLawSettleAtTheFixedPointFromBothStarts) {
+  ZmpLagAdaptationConfig c;
+  c.enabled = true;
+  c.design_ratio_x = 10.0;
+  const double fixed_point = 10.0 * 0.015 / (1.0 - 10.0 * 0.03);
+  for (const double start : {0.0275, 1.0}) {
+    ZmpLagEstimatorConfig ec = config();
+    ec.initial_lag_s = start;
+    ZmpLagEstimator est;
+    ASSERT_TRUE(est.configure(ec));
+    FirstOrderZmp plant{0.015 + 0.03 * start};
+    double tp = start;
+    for (int k = 0; k < 4000; ++k) {  // 20 s
+      const double u = command(k);
+      est.update(plant.p, u, true);
+      plant.step(u);
+      tp = adaptZmpLag(c, 0, tp, est.lag_s(), est.confident(), kDt);
+      plant.lag_s = 0.015 + 0.03 * tp;
+    }
+    EXPECT_NEAR(tp, fixed_point, 0.02 * fixed_point) << "start " << start;
+  }
+}
+
 }  // namespace
 }  // namespace softwalk

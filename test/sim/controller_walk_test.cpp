@@ -4,9 +4,11 @@
 #include "sim_rig.hpp"
 
 #include "softwalk/run/episode.hpp"
+#include "softwalk/run/plant_changes.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -58,23 +60,75 @@ TEST(ControllerWalk, PaperFlatFourStepsTracksTheReferenceAndStaysUp) {
 // The online ZMP-lag estimate (observed only) reads the walk's lag, and a slower plant
 // (servos half as stiff, in the simulator only) as a longer one: the same walk, the gains
 // untouched.
+// The third walk has the servos drop to half mid-walk (plant.servo_changes, at 6 s, in
+// the second step): by the end the estimate has seen it.
 TEST(ControllerWalk, ZmpLagEstimateSeesSofterServosAsALongerLag) {
-  Eigen::Vector2d lag[2];
-  for (int k = 0; k < 2; ++k) {
+  Eigen::Vector2d lag[3];
+  for (int k = 0; k < 3; ++k) {
     SimRig rig("scenarios/paper_flat.yaml");
-    rig.scenario.world.plant.servo_stiffness_scale = k == 0 ? 1.0 : 0.5;
+    if (k == 1) rig.scenario.world.plant.servo_stiffness_scale = 0.5;
+    if (k == 2) rig.scenario.world.plant.servo_changes = {{6.0, 0.5, 1.0}};
+    run::PlantChangeSchedule changes;
     run::EpisodeResult r;
-    expectPaperFlatWalk(rig, r);
+    if (k == 2) {
+      ASSERT_TRUE(rig.start("mujoco", 3)) << rig.error;
+      changes.init(rig.scenario, rig.simulator());
+      run::EpisodeOptions o;
+      o.run_s = rig.scenario.duration_s;
+      o.fall = rig.scenario.fall;
+      o.before_tick = [&] { changes.beforeTick(rig.simulator().data()->time); };
+      run::RunError error;
+      ASSERT_TRUE(run::runEpisode(rig.loop, rig.scenario, o, r, error)) << error.message;
+      EXPECT_TRUE(r.completed) << r.failure;
+      run::JsonSummary summary;
+      changes.summarize(summary);
+      EXPECT_NE(summary.toString().find("\"applied_at_s\": 6"), std::string::npos) << summary.toString();
+    } else {
+      expectPaperFlatWalk(rig, r);
+    }
     const ControllerTelemetry& tel = rig.controller().telemetry();
     EXPECT_TRUE(tel.zmp_lag_confident[0] && tel.zmp_lag_confident[1]);
     lag[k] = tel.zmp_lag_estimate_s;
     for (int axis = 0; axis < 2; ++axis) {
-      EXPECT_GT(lag[k][axis], 0.01) << "servo scale " << (k == 0 ? 1.0 : 0.5) << ", axis " << axis;
-      EXPECT_LT(lag[k][axis], 0.3) << "servo scale " << (k == 0 ? 1.0 : 0.5) << ", axis " << axis;
+      EXPECT_GT(lag[k][axis], 0.01) << "walk " << k << ", axis " << axis;
+      EXPECT_LT(lag[k][axis], 0.3) << "walk " << k << ", axis " << axis;
+      // Observe only: the gains keep the scenario's T_p.
+      EXPECT_EQ(tel.zmp_lag_design_s[axis], rig.scenario.controller.stabilizer.zmp_com.zmp_lag_s);
     }
   }
-  EXPECT_GT(lag[1].x(), 1.3 * lag[0].x());
-  EXPECT_GT(lag[1].y(), 1.3 * lag[0].y());
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_GT(lag[k].x(), 1.3 * lag[0].x()) << "walk " << k;
+    EXPECT_GT(lag[k].y(), 1.3 * lag[0].y()) << "walk " << k;
+  }
+}
+
+// Adaptation (controller.zmp_lag_adaptation) from a T_p a quarter of the paper's: the walk
+// is the paper's, and the gains have moved to the design ratio times the estimate, the gains in the
+// telemetry those of the design T_p it reports.
+TEST(ControllerWalk, AdaptiveTpFromAWrongStartWalksAndMovesTheGains) {
+  SimRig rig("scenarios/paper_flat.yaml");
+  rig.scenario.controller.stabilizer.zmp_com.zmp_lag_s = 0.0275;
+  rig.scenario.controller.zmp_lag_adaptation.enabled = true;
+  run::EpisodeResult r;
+  expectPaperFlatWalk(rig, r);
+  const ControllerTelemetry& tel = rig.controller().telemetry();
+  const ZmpLagAdaptationConfig& a = rig.scenario.controller.zmp_lag_adaptation;
+  for (int axis = 0; axis < 2; ++axis) {
+    const double design = tel.zmp_lag_design_s[axis];
+    EXPECT_GT(design, 0.1) << "axis " << axis;
+    EXPECT_LE(design, a.max_lag_s) << "axis " << axis;
+    // The law has settled: within 25 % of ratio x estimate.
+    const double ratio = axis == 0 ? a.design_ratio_x : a.design_ratio_y;
+    EXPECT_NEAR(design, std::clamp(ratio * tel.zmp_lag_estimate_s[axis], a.min_lag_s, a.max_lag_s),
+                0.25 * design)
+        << "axis " << axis;
+    ZmpComGains g;
+    ASSERT_EQ(computeZmpComGains(rig.controller().stabilizer().zmpCom().poles(),
+                                 rig.controller().stabilizer().zmpCom().comHeight(), design, 9.81, g),
+              ZmpComStatus::Ok);
+    EXPECT_NEAR(tel.zmp_com_gains[static_cast<size_t>(axis)].ki, g.ki, 1e-9) << "axis " << axis;
+    EXPECT_NEAR(tel.zmp_com_gains[static_cast<size_t>(axis)].kr3, g.kr3, 1e-9) << "axis " << axis;
+  }
 }
 
 // A robot whose legs have no closed form (HRP-4 with both hip roll axes moved 2 cm

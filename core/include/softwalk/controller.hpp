@@ -97,6 +97,11 @@ struct ControllerConfig {
   /// zmp_lag_s on that axis when set [s].
   std::optional<double> zmp_lag_x_s;
   std::optional<double> zmp_lag_y_s;
+  /// The online lag estimate (both axes; dt_s and initial_lag_s are set by init from the
+  /// control period and the gains' T_p).
+  ZmpLagEstimatorConfig zmp_lag_estimator;
+  /// Online T_p of the ZMP-COM gains from the lag estimate, per axis (off by default).
+  ZmpLagAdaptationConfig zmp_lag_adaptation;
 };
 
 /// One tick of everything the controller computed, for telemetry and the harness.
@@ -127,9 +132,13 @@ struct ControllerTelemetry {
   int early_touchdowns = 0;  ///< swings ended by an early touch-down, since init
   SupportBox support_box_world;  ///< the same rectangles' axis-aligned bounding box
   /// Online estimate of the lag of the measured ZMP behind the realised control ZMP, per
-  /// world axis (zmp_lag_estimator.hpp) [s]; observed only, the gains keep their T_p.
+  /// world axis (zmp_lag_estimator.hpp) [s], and whether it is confident.
   Eigen::Vector2d zmp_lag_estimate_s = Eigen::Vector2d::Zero();
   std::array<bool, 2> zmp_lag_confident{false, false};
+  /// The T_p the ZMP-COM gains are computed for at the end of the tick, per world axis
+  /// (the configured one, or the adapted one with zmp_lag_adaptation) [s], and the gains.
+  Eigen::Vector2d zmp_lag_design_s = Eigen::Vector2d::Zero();
+  std::array<ZmpComGains, 2> zmp_com_gains{};
 };
 
 // The telemetry is copied into fixed-size snapshots inside the tick: no member may own memory.
@@ -200,6 +209,8 @@ class Controller {
   const ControllerModel& model() const { return model_; }
   /// The whole-body kinematics (e.g. whether its closed-form legs apply, and why not).
   const WholeBodyIk& wholeBodyIk() const { return ik_; }
+  /// The stabilizer (e.g. the ZMP-COM tracker's poles, COM height and current T_p).
+  const Stabilizer& stabilizer() const { return stabilizer_; }
   /// The footsteps of the walk in the initial stance's frame (midpoint at the origin).
   const FootstepPlan& plannedWalk() const { return walk_plan_local_; }
 

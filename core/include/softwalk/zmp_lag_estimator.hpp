@@ -30,7 +30,10 @@ struct ZmpLagEstimatorConfig {
   /// second of sway, not the initial guess, decides.
   double initial_variance = 1e6;
   double min_excitation_m = 0.002;   ///< |p - u| below this: the sample is skipped [m]
-  double min_information_m2 = 1e-3;  ///< forgotten sum of phi^2 below this: not confident [m^2]
+  /// Forgotten sum of phi^2 below this: not confident [m^2]. 2e-4: the paper's walk builds
+  /// that much sagittal information in its first step (1e-3 took 7 s, too late for the
+  /// adaptation to help; chosen on paper_gravel / brisk_gravel seeds 8100-8109).
+  double min_information_m2 = 2e-4;
   double min_lag_s = 0.005;          ///< bounds of the reported T_p [s]
   double max_lag_s = 2.0;
 };
@@ -85,5 +88,33 @@ class ZmpLagEstimator {
   double prev_model_ = 0.0;  ///< the model's ZMP from the commands (the instrument)
   bool have_prev_ = false;
 };
+
+/// Online T_p of the ZMP-COM gains from the lag estimate (issue 15; docs/identification.md,
+/// "Adaptation"). The estimate is the closed loop's first-order lag, about a tenth of the
+/// T_p that the pole-placement formula of section III-B tracks best with (the zmp_lag_sweep
+/// campaign: 0.22-0.44 s on the nominal plant, 0.44-0.88 s with servos half as stiff,
+/// while the estimate reads 0.02-0.04 s and 0.03-0.08 s). So the design follows
+///   T_p* = clamp(design_ratio x estimate, min_lag_s, max_lag_s)   (per axis, 0 = x, 1 = y),
+/// moving towards it by at most max_log_rate_per_s in ln T_p per second, and holding while
+/// the estimate is not confident (the controller also holds it while not walking). Because the estimate is of the closed loop it grows a
+/// little with the design T_p itself; the law settles where both agree, which attracts as
+/// long as design_ratio x d(estimate)/d(T_p) < 1 (about 0.3 in the sweep).
+struct ZmpLagAdaptationConfig {
+  bool enabled = false;          ///< false: the gains keep the configured T_p
+  /// Design T_p over the estimated lag, per world axis x, y [-].
+  double design_ratio_x = 10.0;
+  double design_ratio_y = 10.0;
+  double min_lag_s = 0.05;       ///< bounds of the adapted T_p [s]
+  double max_lag_s = 1.0;
+  double max_log_rate_per_s = 1.0;  ///< |d ln T_p / dt| bound [1/s]: x2.7 in a second at most
+  /// False (nothing to do) when a value is out of range or not finite.
+  bool valid() const noexcept;
+};
+
+/// One tick of the law: the design T_p after `current_s`, given the estimate and its
+/// confidence, for a tick of dt_s. O(1), no allocation; returns current_s unchanged when
+/// the estimate is not confident or not finite.
+double adaptZmpLag(const ZmpLagAdaptationConfig& config, int axis, double current_s, double estimate_s,
+                   bool confident, double dt_s) noexcept;
 
 }  // namespace softwalk

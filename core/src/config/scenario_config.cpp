@@ -247,6 +247,22 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   sa.early_touchdown_min_progress =
       step.getDouble("early_touchdown_min_progress", sa.early_touchdown_min_progress, 0.0, 1.0);
   step.finish();
+  auto estimator = controller.optionalChild("zmp_lag_estimator");
+  ZmpLagEstimatorConfig& ze = cc.zmp_lag_estimator;
+  ze.forgetting = estimator.getDouble("forgetting", ze.forgetting, 0.5, 1.0);
+  ze.min_excitation_m = estimator.getDouble("min_excitation_m", ze.min_excitation_m, 0.0, 0.1);
+  ze.min_information_m2 = estimator.getDouble("min_information_m2", ze.min_information_m2, 0.0, 1.0);
+  estimator.finish();
+  auto adaptation = controller.optionalChild("zmp_lag_adaptation");
+  ZmpLagAdaptationConfig& za = cc.zmp_lag_adaptation;
+  za.enabled = adaptation.getBool("enabled", za.enabled);
+  za.design_ratio_x = adaptation.getDouble("design_ratio_x", za.design_ratio_x, 0.1, 100.0);
+  za.design_ratio_y = adaptation.getDouble("design_ratio_y", za.design_ratio_y, 0.1, 100.0);
+  za.min_lag_s = adaptation.getDouble("min_s", za.min_lag_s, 1e-3, 1.0);
+  za.max_lag_s = adaptation.getDouble("max_s", za.max_lag_s, 1e-3, 2.0);
+  za.max_log_rate_per_s = adaptation.getDouble("max_log_rate_per_s", za.max_log_rate_per_s, 1e-3, 100.0);
+  if (za.min_lag_s > za.max_lag_s) adaptation.fail("min_s", "a value <= max_s", std::to_string(za.min_lag_s));
+  adaptation.finish();
   auto safety = controller.optionalChild("safety");
   cc.safety.max_tilt_deg = safety.getDouble("max_tilt_deg", 25.0, 1.0, 90.0);
   cc.safety.com_support_margin_m = safety.getDouble("com_support_margin_m", 0.08, 0.0, 1.0);

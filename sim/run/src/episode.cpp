@@ -202,7 +202,10 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
     summary.setObject("zmp_lag_estimate", {{"x_s", tel.zmp_lag_estimate_s.x()},
                                            {"y_s", tel.zmp_lag_estimate_s.y()},
                                            {"x_confident", tel.zmp_lag_confident[0] ? 1.0 : 0.0},
-                                           {"y_confident", tel.zmp_lag_confident[1] ? 1.0 : 0.0}});
+                                           {"y_confident", tel.zmp_lag_confident[1] ? 1.0 : 0.0},
+                                           {"x_design_s", tel.zmp_lag_design_s.x()},
+                                           {"y_design_s", tel.zmp_lag_design_s.y()},
+                                           {"adaptive", controller.config().zmp_lag_adaptation.enabled ? 1.0 : 0.0}});
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
   if (safety.event_count > 0) {

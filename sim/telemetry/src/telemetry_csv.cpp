@@ -143,6 +143,16 @@ void columns(Row& r, int64_t ts, const softwalk_lcm::stabilizer_t& m, const std:
   r.vec("integral", "m s", m.integral);
   r.vec("zmp_control_world", "m", m.zmp_control_world);
   r.integer("zmp_com_status", "-", m.zmp_com_status);
+  r.vec("zmp_lag_estimate", "s", m.zmp_lag_estimate);
+  for (int a = 0; a < 2; ++a)
+    r.integer(std::string("zmp_lag_confident.") + kAxes[a], "-", m.zmp_lag_confident[a]);
+  r.vec("zmp_lag_design", "s", m.zmp_lag_design);
+  for (int a = 0; a < 2; ++a) {
+    static const char* const kGainNames[] = {"kr1", "kr2", "kr3", "ki"};
+    static const char* const kGainUnits[] = {"-", "s", "-", "1/s"};
+    for (int g = 0; g < 4; ++g)
+      r.num(std::string("zmp_com_gains.") + kAxes[a] + "." + kGainNames[g], kGainUnits[g], m.zmp_com_gains[a][g]);
+  }
   r.vec("zmp_feasible_world", "m", m.zmp_feasible_world);
   r.vec("net_force_ref_world", "N", m.net_force_ref_world);
   r.vec("net_force_measured_world", "N", m.net_force_measured_world);

@@ -287,6 +287,16 @@ inline void fillStabilizer(softwalk_lcm::stabilizer_t& m, int64_t utime, const T
   copy2(m.integral, st.integral);
   copy2(m.zmp_control_world, st.zmp_control_world);
   m.zmp_com_status = static_cast<int8_t>(st.zmp_com_status);
+  copy2(m.zmp_lag_estimate, tel.zmp_lag_estimate_s);
+  copy2(m.zmp_lag_design, tel.zmp_lag_design_s);
+  for (int a = 0; a < 2; ++a) {
+    const ZmpComGains& g = tel.zmp_com_gains[static_cast<size_t>(a)];
+    m.zmp_lag_confident[a] = tel.zmp_lag_confident[static_cast<size_t>(a)];
+    m.zmp_com_gains[a][0] = g.kr1;
+    m.zmp_com_gains[a][1] = g.kr2;
+    m.zmp_com_gains[a][2] = g.kr3;
+    m.zmp_com_gains[a][3] = g.ki;
+  }
   copy2(m.zmp_feasible_world, st.zmp_feasible_world);
   copy3(m.net_force_ref_world, st.force_world);
   copy3(m.net_force_measured_world, est.net_force_world);
