@@ -6,6 +6,9 @@
   (d, e)  CoP under each foot along x and y (world), measured vs reference
   (f, g)  CoP under the left and the right foot in its sole frame (from the sole centre)
 
+Also zmp_lag.png: the online estimate of the ZMP lag per axis (faded where it is not
+confident) and the T_p the ZMP-COM gains were designed for (fixed, or adapted online).
+
 Writes fig8.png (all panels) and one PNG per panel into --out. Reads only CSVs: the
 binary log is checked and decoded by softwalk-log-export (run by the softwalk-plot
 launcher). Exit codes: 0 written, 2 bad input (missing or malformed CSV).
@@ -149,6 +152,22 @@ def plot_cop_sole(ax, t, s, side, path, label):
            legend_cols=2)
 
 
+def plot_zmp_lag(ax, t, s, axis, path):
+    """The online lag estimate and the design T_p on one axis, log scale (docs/identification.md)."""
+    estimate = column(s, f"zmp_lag_estimate.{axis}", path)
+    confident = column(s, f"zmp_lag_confident.{axis}", path) > 0.5
+    design = column(s, f"zmp_lag_design.{axis}", path)
+    # Before the controller's first tick both read 0, which a log scale cannot show.
+    started = (estimate > 0.0) & (design > 0.0)
+    estimate, design = masked(estimate, started), masked(design, started)
+    confident &= started
+    ax.plot(t, masked(estimate, ~confident), color="tab:blue", lw=0.8, alpha=0.3, label="estimate (not confident)")
+    ax.plot(t, masked(estimate, confident), color="tab:blue", lw=1.2, label="estimated lag")
+    ax.plot(t, design, "--", color="k", lw=1.3, label="design $T_p$ of the gains")
+    ax.set_yscale("log")
+    finish(ax, "[s]", f"ZMP lag along {axis}", legend_cols=3)
+
+
 # (file name, grid slot in a 4 x 2 layout, drawing function)
 PANELS = [
     ("fig8a_zmp_com_x.png", (0, 0), lambda ax, t, s, p: plot_zmp_com(ax, t, s, "x", p)),
@@ -211,10 +230,16 @@ def main(argv):
             draw(ax, t, s, path)
             fig.savefig(os.path.join(args.out, name), dpi=110)
             plt.close(fig)
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
+        for ax, axis in zip(axes, ("x", "y")):
+            plot_zmp_lag(ax, t, s, axis, path)
+        fig.suptitle(suptitle, fontsize=11)
+        fig.savefig(os.path.join(args.out, "zmp_lag.png"), dpi=110)
+        plt.close(fig)
     except BadInput as e:
         print(f"softwalk-plot: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    print(f"softwalk-plot: wrote fig8.png and {len(PANELS)} panels to {args.out}", file=sys.stderr)
+    print(f"softwalk-plot: wrote fig8.png, {len(PANELS)} panels and zmp_lag.png to {args.out}", file=sys.stderr)
     return 0
 
 

@@ -29,7 +29,7 @@ cmp -s x.lcmlog y.lcmlog || { echo "FAIL: two identical runs gave different logs
 rc=$?
 [[ $rc -eq 0 ]] || { echo "FAIL: softwalk-plot exit code $rc"; exit 1; }
 for f in fig8 fig8a_zmp_com_x fig8b_zmp_com_y fig8c_vertical_force fig8d_cop_x fig8e_cop_y \
-         fig8f_cop_left_sole fig8g_cop_right_sole; do
+         fig8f_cop_left_sole fig8g_cop_right_sole zmp_lag; do
   png="plots/$f.png"
   [[ -f "$png" ]] || { echo "FAIL: $png missing"; exit 1; }
   [[ "$(head -c 8 "$png" | od -An -tx1 | tr -d ' \n')" == "89504e470d0a1a0a" ]] ||
