@@ -221,7 +221,7 @@ TEST(ZmpLagAdaptation, ConfigurationIsChecked) {
 // Closed on a first-order ZMP whose lag the loop itself lengthens (a stand-in for the walk:
 // measured lag = 0.015 s + 0.03 x design T_p, the slope the zmp_lag_sweep campaign shows
 // in y), estimator and law settle at the fixed point T = 10 (0.015 + 0.03 T), T = 0.214 s,
-// from both wrong starts (20 s: near the fixed point the estimate, 1.7 s of memory, leads).
+// from both wrong starts (20 s: near the fixed point the estimate, 1 s of memory, leads).
 TEST(ZmpLagAdaptation, EstimatorAndLawSettleAtTheFixedPointFromBothStarts) {
   ZmpLagAdaptationConfig c;
   c.enabled = true;

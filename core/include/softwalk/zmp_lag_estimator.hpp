@@ -24,7 +24,10 @@ namespace softwalk {
 
 struct ZmpLagEstimatorConfig {
   double dt_s = 0.005;               ///< control period [s]
-  double forgetting = 0.997;         ///< lambda in (0, 1]: memory about dt / (1 - lambda) (1.7 s)
+  /// lambda in (0, 1]: memory about dt / (1 - lambda), 1 s. 0.995 rather than 0.997 (1.7 s):
+  /// the estimate follows a servo drop in a median 2.1 / 2.7 s (x / y, 63 %) instead of
+  /// 2.6 / 3.3 s, tracking unchanged on paper_gravel (seeds 8100-8159, docs/identification.md).
+  double forgetting = 0.995;
   double initial_lag_s = 0.11;       ///< the estimate before any data [s]
   /// P before any data [1/m^2]: large against 1 / phi^2 (phi ~ 1 cm), so that the first
   /// second of sway, not the initial guess, decides.
