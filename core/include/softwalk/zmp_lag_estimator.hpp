@@ -99,9 +99,10 @@ class ZmpLagEstimator {
 /// while the estimate reads 0.02-0.04 s and 0.03-0.08 s). So the design follows
 ///   T_p* = clamp(design_ratio x estimate, min_lag_s, max_lag_s)   (per axis, 0 = x, 1 = y),
 /// moving towards it by at most max_log_rate_per_s in ln T_p per second, and holding while
-/// the estimate is not confident (the controller also holds it while not walking). Because the estimate is of the closed loop it grows a
-/// little with the design T_p itself; the law settles where both agree, which attracts as
-/// long as design_ratio x d(estimate)/d(T_p) < 1 (about 0.3 in the sweep).
+/// the estimate is not confident (the controller also holds it while not walking). Because
+/// the estimate is of the closed loop it grows a little with the design T_p itself; the law
+/// settles where both agree, which attracts as long as design_ratio x d(estimate)/d(T_p) < 1
+/// (about 0.3 in the sweep).
 struct ZmpLagAdaptationConfig {
   bool enabled = false;          ///< false: the gains keep the configured T_p
   /// Design T_p over the estimated lag, per world axis x, y [-].
