@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace softwalk {
@@ -479,7 +480,11 @@ void Controller::runBalancing() noexcept {
 void Controller::update(const hal::RobotState& state, hal::JointCommand& command) noexcept {
   const double dt = model_.control_period_s;
   if (state_ != ControllerState::Init) {
-    estimator_.update(state, expected_phase_);
+    // The feet do not move on the ground unless walking (or fallen): the gyro heading may be
+    // corrected to the anchors' then (EstimatorConfig::gyro_heading_time_constant_s).
+    const bool feet_still = state_ == ControllerState::HalfSitting || state_ == ControllerState::Standing ||
+                            state_ == ControllerState::Stopped;
+    estimator_.update(state, expected_phase_, std::numeric_limits<double>::quiet_NaN(), feet_still);
   }
   switch (state_) {
     case ControllerState::Init:

@@ -72,8 +72,10 @@ void Estimator::init(const KinematicModel& model, const RobotDescription& robot,
   if (!std::isfinite(config.min_cop_force_N) || config.min_cop_force_N < 0.0 ||
       !std::isfinite(config.min_zmp_force_N) || config.min_zmp_force_N < 0.0)
     throw std::invalid_argument("Estimator: min_cop_force_N and min_zmp_force_N must be finite and >= 0");
-  if (!std::isfinite(config.com_velocity_cutoff_hz) || !std::isfinite(config.max_sensor_age_s))
-    throw std::invalid_argument("Estimator: com_velocity_cutoff_hz and max_sensor_age_s must be finite");
+  if (!std::isfinite(config.com_velocity_cutoff_hz) || !std::isfinite(config.max_sensor_age_s) ||
+      !std::isfinite(config.gyro_heading_time_constant_s))
+    throw std::invalid_argument(
+        "Estimator: com_velocity_cutoff_hz, max_sensor_age_s and gyro_heading_time_constant_s must be finite");
   requirePose(initial_left_sole_world, "initial_left_sole_world");
   requirePose(initial_right_sole_world, "initial_right_sole_world");
 
@@ -138,6 +140,9 @@ void Estimator::init(const KinematicModel& model, const RobotDescription& robot,
   }
   R_world_base_held_.setIdentity();
   have_orientation_ = false;
+  last_imu_stamp_ns_ = 0;
+  have_imu_stamp_ = false;
+  gyro_bias_z_ = 0.0;
   gyro_world_held_.setZero();
   com_prev_world_.setZero();
   have_com_prev_ = false;
@@ -203,12 +208,12 @@ void Estimator::anchorWeights(const std::array<bool, 2>& set, StancePhase phase,
 }
 
 void Estimator::solveBase(const std::array<double, 2>& weights, const Eigen::Matrix3d& R0,
-                          Eigen::Matrix3d& R_world_base, Eigen::Vector3d& p_world_base) const {
+                          double yaw, Eigen::Matrix3d& R_world_base, Eigen::Vector3d& p_world_base) const {
   // Yaw: turn the provisional base about the world z axis so that the anchor soles'
   // headings match their anchors (the heading offsets of the two feet are unwrapped
-  // against each other before blending).
-  double yaw = 0.0;
-  if (config_.yaw_source == YawSource::Anchor) {
+  // against each other before blending), unless the caller gives the turn.
+  if (!std::isfinite(yaw)) {
+    yaw = 0.0;
     bool first = true;
     double reference = 0.0;
     for (size_t k = 0; k < 2; ++k) {
@@ -230,7 +235,7 @@ void Estimator::solveBase(const std::array<double, 2>& weights, const Eigen::Mat
 }
 
 bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
-                       double dsp_left_weight) noexcept {
+                       double dsp_left_weight, bool feet_still) noexcept {
   if (!data_) return false;
   const KinematicModel& model = *model_;
   KinematicData& data = *data_;
@@ -266,6 +271,30 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
     // No IMU yet: the first anchor sole lies flat with its anchor's heading.
     const size_t k = anchor_[0] ? 0 : 1;
     R0 = rotationZ(anchor_heading_[k]) * X_base_sole_[k].linear().transpose();
+  }
+
+  // Yaw turn of R0 when it does not come from the anchors (NaN: from the anchors).
+  double yaw = std::numeric_limits<double>::quiet_NaN();
+  double gyro_dt = 0.0;
+  if (config_.yaw_source == YawSource::Imu) {
+    yaw = 0.0;
+  } else if (config_.yaw_source == YawSource::Gyro && have_orientation_ && !imu_ok) {
+    yaw = 0.0;  // the held orientation's
+  } else if (config_.yaw_source == YawSource::Gyro && have_orientation_) {
+    // Attitude propagated by the gyro (base axes) over the samples' interval; its heading
+    // replaces R0's, R0 keeping the IMU's gravity direction.
+    gyro_dt = config_.control_period_s;
+    if (have_imu_stamp_)
+      gyro_dt = std::clamp(1e-9 * static_cast<double>(state.imu.stamp_ns - last_imu_stamp_ns_), 0.0, 0.1);
+    const Eigen::Vector3d rotation = R_base_imu_ * state.imu.angular_velocity_imu * gyro_dt;
+    const double angle = rotation.norm();
+    Eigen::Matrix3d R_pred = R_world_base_held_;
+    if (angle > 0.0) R_pred = R_pred * Eigen::AngleAxisd(angle, rotation / angle).toRotationMatrix();
+    yaw = wrapAngle(heading(R_pred) - gyro_bias_z_ * gyro_dt - heading(R0));
+  }
+  if (imu_ok) {
+    last_imu_stamp_ns_ = state.imu.stamp_ns;
+    have_imu_stamp_ = true;
   }
 
   // 3. Ground wrenches in sole axes about the sole origins, contact detection.
@@ -326,7 +355,7 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   Eigen::Vector3d p_world_base;
   if (anchor_now != anchor_) {
     anchorWeights(anchor_, expected_phase, dsp_left_weight, weights);
-    solveBase(weights, R0, R_world_base, p_world_base);
+    solveBase(weights, R0, yaw, R_world_base, p_world_base);
     for (size_t k = 0; k < 2; ++k) {
       if (!anchor_now[k] || anchor_[k]) continue;
       const Eigen::Matrix3d R_world_sole = R_world_base * X_base_sole_[k].linear();
@@ -336,7 +365,22 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
     }
   }
   anchorWeights(anchor_now, expected_phase, dsp_left_weight, weights);
-  solveBase(weights, R0, R_world_base, p_world_base);
+  solveBase(weights, R0, yaw, R_world_base, p_world_base);
+  const double tau = config_.gyro_heading_time_constant_s;
+  if (gyro_dt > 0.0 && tau > 0.0 && feet_still && anchor_now[0] && anchor_now[1] &&
+      expected_phase == StancePhase::DoubleSupport) {
+    // Feet standing still: the anchors' heading is the reference. Observer
+    // psi' = w - b + (2 / tau) nu, b' = -nu / tau^2, nu = psi_anchors - psi (both poles at
+    // -1 / tau): the heading error decays and the bias converges to the gyro's.
+    Eigen::Matrix3d R_anchors;
+    Eigen::Vector3d p_anchors;
+    solveBase(weights, R0, std::numeric_limits<double>::quiet_NaN(), R_anchors, p_anchors);
+    const double nu = wrapAngle(heading(R_anchors) - heading(R_world_base));
+    const double gain = std::min(1.0, 2.0 * gyro_dt / tau);
+    gyro_bias_z_ -= nu * gyro_dt / (tau * tau);
+    yaw = wrapAngle(yaw + gain * nu);
+    solveBase(weights, R0, yaw, R_world_base, p_world_base);
+  }
   anchor_ = anchor_now;
 
   // 5. The estimated base. The kinematics of step 1 stay in the base frame: only the few
@@ -397,6 +441,7 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   out_.imu_valid = imu_ok;
   out_.contact_mismatch = mismatch;
   out_.anchor_fallback = fallback;
+  out_.gyro_bias_z_radps = gyro_bias_z_;
 
   // 7. Per-foot outputs in world, and the net ZMP about a local point.
   Eigen::Vector3d p_ref = Eigen::Vector3d::Zero();

@@ -224,6 +224,23 @@ TEST(Config, ZmpLagAdaptationAndServoChangesLoad) {
   EXPECT_TRUE(contains(msg, "servo_changes[1].at_s")) << msg;
 }
 
+TEST(Config, EstimatorYawSourceLoads) {
+  const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
+  EXPECT_EQ(sim::loadSimScenario(gravel).controller.estimator.yaw_source, YawSource::Gyro);
+  EXPECT_DOUBLE_EQ(sim::loadSimScenario(gravel).controller.estimator.gyro_heading_time_constant_s, 0.5);
+  const sim::SimScenario anchor = sim::loadSimScenario(
+      gravel, {"controller.estimator={yaw_source: anchor, gyro_heading_time_constant_s: 2}"});
+  EXPECT_EQ(anchor.controller.estimator.yaw_source, YawSource::Anchor);
+  EXPECT_DOUBLE_EQ(anchor.controller.estimator.gyro_heading_time_constant_s, 2.0);
+  EXPECT_EQ(sim::loadSimScenario(gravel, {"controller.estimator.yaw_source=imu"}).controller.estimator.yaw_source,
+            YawSource::Imu);
+  std::string msg = errorWith(gravel, {"controller.estimator.yaw_source=compass"});
+  EXPECT_TRUE(contains(msg, "controller.estimator.yaw_source")) << msg;
+  EXPECT_TRUE(contains(msg, "gyro")) << msg;
+  msg = errorWith(gravel, {"controller.estimator.gyro_heading_time_constant_s=-1"});
+  EXPECT_TRUE(contains(msg, "gyro_heading_time_constant_s")) << msg;
+}
+
 TEST(Config, BadPushesAndPlantKeysAreNamed) {
   const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
   std::string msg = errorWith(gravel, {"disturbances.pushes=[{at_s: 1, at: {step: 1}, impulse_Ns: [1, 0, 0]}]"});

@@ -255,7 +255,11 @@ TEST(Estimator, VelocitiesOfABaseMovingAboutAStillSupportFoot) {
   for (int j = 0; j < hrp4.model.numJoints(); ++j) scene.qdot[j] = 0.3 * std::cos(0.9 * j);
   scene.base_ang_vel_world = Eigen::Vector3d(0.2, -0.1, 0.15);
   scene.setNormalForce(Side::Right, 0.0);  // swinging
-  Estimator est = makeEstimator(hrp4, scene);
+  // The scene does not move between the two ticks below although its gyro reads a rate:
+  // the anchors' yaw, which ignores the gyro, keeps the base where the scene has it.
+  EstimatorConfig config;
+  config.yaw_source = YawSource::Anchor;
+  Estimator est = makeEstimator(hrp4, scene, config);
   ASSERT_TRUE(est.update(scene.read(), StancePhase::LeftSupport));
   const EstimatorOutput& out = est.output();
 
@@ -315,6 +319,128 @@ TEST(Estimator, ImuYawDriftIsRemovedByTheFootAnchors) {
       EXPECT_NEAR(yaw_error, drift, kTol);
     }
   }
+}
+
+// A stance sole that twists while loaded (a soft sole on stones) turns the whole robot about
+// the vertical through it. The anchors cannot see it: their heading is the foot's at
+// touchdown. The gyro does, and the foot that lands next is anchored where it truly is.
+TEST(Estimator, GyroYawFollowsATwistingStanceSoleThatTheAnchorsMiss) {
+  Hrp4 hrp4;
+  const double twist = 0.02;  // rad, over 100 ticks
+  const int ticks = 100;
+  const double rate = twist / (ticks * 5e-3);
+  const double imu_yaw_offset = 0.4;  // the IMU's own yaw is wrong: Gyro never uses it
+  for (const double bias : {0.0, 1e-3}) {
+    for (const YawSource source : {YawSource::Anchor, YawSource::Gyro}) {
+      SCOPED_TRACE(testing::Message() << "bias " << bias << (source == YawSource::Gyro ? " gyro" : " anchor"));
+      Scene scene(hrp4, farBase(), hrp4.posture());
+      const Eigen::Isometry3d base0 = scene.base_pose_world;
+      const Eigen::Vector3d pivot = scene.solePose(Side::Left).translation();
+      EstimatorConfig config;
+      config.yaw_source = source;
+      Estimator est = makeEstimator(hrp4, scene, config);
+      const EstimatorOutput& out = est.output();
+      const auto read = [&] {
+        hal::RobotState st = scene.read();
+        const Eigen::Matrix3d R_world_imu = st.imu.orientation_world_imu.toRotationMatrix();
+        st.imu.angular_velocity_imu += R_world_imu.transpose() * Eigen::Vector3d(0.0, 0.0, bias);
+        st.imu.orientation_world_imu = Eigen::Quaterniond(rotationZ(imu_yaw_offset) * R_world_imu);
+        return st;
+      };
+      ASSERT_TRUE(est.update(read(), StancePhase::LeftSupport));
+      expectPose(out.base_pose_world, scene.base_pose_world, kTol, "first tick");
+      scene.base_ang_vel_world = Eigen::Vector3d(0.0, 0.0, rate);
+      for (int k = 1; k <= ticks; ++k) {
+        scene.advance();
+        Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+        turn.linear() = rotationZ(rate * k * 5e-3);
+        turn.translation() = pivot - turn.linear() * pivot;
+        scene.base_pose_world = turn * base0;
+        ASSERT_TRUE(est.update(read(), StancePhase::LeftSupport));
+      }
+      const double drift = bias * ticks * 5e-3;  // the bias integrated
+      const double yaw_error = std::remainder(
+          headingOf(out.base_pose_world.linear()) - headingOf(scene.base_pose_world.linear()), 2.0 * M_PI);
+      EXPECT_NEAR(yaw_error, source == YawSource::Gyro ? drift : -twist, 1e-9);
+      // Roll and pitch are the IMU's either way.
+      EXPECT_LT((out.base_pose_world.linear().transpose().col(2) -
+                 scene.base_pose_world.linear().transpose().col(2)).norm(), kTol);
+      // The left sole origin stays on its anchor: the base turned about it.
+      EXPECT_LT((out[Side::Left].sole_pose_world.translation() - pivot).norm(), 1e-9);
+      // The right foot lands: its anchor is its true pose with Gyro (the bias aside), the
+      // true pose turned back by the twist about the left sole with Anchor.
+      scene.base_ang_vel_world.setZero();
+      scene.advance();
+      ASSERT_TRUE(est.update(read(), StancePhase::DoubleSupport));
+      ASSERT_TRUE(out[Side::Right].anchor);
+      const Eigen::Vector3d right = scene.solePose(Side::Right).translation();
+      const double lever = (right - pivot).head<2>().norm();
+      const double anchor_heading_error = std::remainder(
+          headingOf(out[Side::Right].anchor_pose_world.linear()) - headingOf(scene.solePose(Side::Right).linear()),
+          2.0 * M_PI);
+      const double position_error = (out[Side::Right].anchor_pose_world.translation() - right).head<2>().norm();
+      if (source == YawSource::Gyro) {
+        const double drift_at_touchdown = bias * (ticks + 1) * 5e-3;
+        EXPECT_NEAR(anchor_heading_error, drift_at_touchdown, 1e-9);
+        EXPECT_NEAR(position_error, 2.0 * lever * std::sin(0.5 * drift_at_touchdown), 1e-9);
+      } else {
+        EXPECT_NEAR(anchor_heading_error, -twist, 1e-9);
+        EXPECT_NEAR(position_error, 2.0 * lever * std::sin(0.5 * twist), 1e-9);
+      }
+    }
+  }
+}
+
+// Standing still, the gyro heading is pulled to the anchors' and the gyro's bias about the
+// vertical is learnt; walking, the learnt bias is taken out and the heading holds.
+TEST(Estimator, GyroBiasIsLearntWhileStandingAndRemovedWhileWalking) {
+  Hrp4 hrp4;
+  Scene scene(hrp4, farBase(), hrp4.posture());
+  const double bias = 2e-3;  // rad/s about the world vertical
+  EstimatorConfig config;
+  ASSERT_EQ(config.yaw_source, YawSource::Gyro);
+  const double tau = config.gyro_heading_time_constant_s;
+  Estimator est = makeEstimator(hrp4, scene, config);
+  const EstimatorOutput& out = est.output();
+  const auto read = [&] {
+    hal::RobotState st = scene.read();
+    st.imu.angular_velocity_imu +=
+        st.imu.orientation_world_imu.toRotationMatrix().transpose() * Eigen::Vector3d(0.0, 0.0, bias);
+    return st;
+  };
+  const auto yawError = [&] {
+    return std::remainder(headingOf(out.base_pose_world.linear()) - headingOf(scene.base_pose_world.linear()),
+                          2.0 * M_PI);
+  };
+  const int stand_ticks = static_cast<int>(12.0 * tau / 5e-3);
+  double worst = 0.0;
+  for (int k = 0; k < stand_ticks; ++k, scene.advance()) {
+    ASSERT_TRUE(est.update(read(), StancePhase::DoubleSupport, std::numeric_limits<double>::quiet_NaN(), true));
+    worst = std::max(worst, std::abs(yawError()));
+  }
+  // Critically damped at 1 / tau: the heading error peaks near bias * tau / e, then decays.
+  EXPECT_LT(worst, bias * tau);
+  EXPECT_NEAR(out.gyro_bias_z_radps, bias, 1e-3 * bias);
+  EXPECT_LT(std::abs(yawError()), 1e-3 * bias * tau);
+  // Walking (feet not still): the gyro alone; 2 s without turning, the heading holds.
+  const double start = yawError();
+  for (int k = 0; k < 400; ++k) {
+    scene.advance();
+    ASSERT_TRUE(est.update(read(), StancePhase::LeftSupport));
+  }
+  EXPECT_NEAR(out.gyro_bias_z_radps, bias, 1e-3 * bias);
+  EXPECT_LT(std::abs(yawError() - start), 1e-3 * bias * 2.0);
+  // Without the standing phase the bias is not learnt: the heading drifts by bias * t.
+  Estimator raw = makeEstimator(hrp4, scene, config);
+  ASSERT_TRUE(raw.update(read(), StancePhase::LeftSupport));
+  for (int k = 0; k < 400; ++k) {
+    scene.advance();
+    ASSERT_TRUE(raw.update(read(), StancePhase::LeftSupport));
+  }
+  EXPECT_NEAR(std::remainder(headingOf(raw.output().base_pose_world.linear()) -
+                                 headingOf(scene.base_pose_world.linear()), 2.0 * M_PI),
+              bias * 400 * 5e-3, 1e-9);
+  EXPECT_EQ(raw.output().gyro_bias_z_radps, 0.0);
 }
 
 TEST(Estimator, AFootTheWpgSwingsIsNeverAnAnchorAndIsReanchoredAtTouchdown) {

@@ -11,7 +11,7 @@
 //   Orientation  the IMU frame's world orientation composed with the fixed IMU-to-base
 //                transform of the model (the IMU frame must be fixed to the base link).
 //                Roll and pitch always come from the IMU. Yaw (YawSource):
-//                  Anchor (default)  the heading of the support soles: the base is turned
+//                  Anchor    the heading of the support soles: the base is turned
 //                            about the world vertical so that each anchor sole's heading
 //                            (the angle of its x axis projected on the horizontal plane)
 //                            equals its anchor's heading, blended by the anchor weights.
@@ -20,6 +20,20 @@
 //                            does the same). It is a rotation about the world z axis, so
 //                            the IMU's gravity direction (roll, pitch) is left unchanged.
 //                  Imu       the IMU's yaw as reported.
+//                  Gyro (default)  the previous tick's base orientation turned by the
+//                            gyro's rate over the IMU samples' interval, less the estimated
+//                            bias about the vertical; its heading replaces the IMU's. The
+//                            first estimate takes the anchors' yaw. A sole that twists while
+//                            loaded (a soft sole on stones) turns the base with it, which
+//                            Anchor cannot see: the twist then enters the next foot's anchor
+//                            and the walk's odometry (docs/identification.md: 15 mm of COM
+//                            drift in 12 brisk steps). Gyro sees it, and drifts by the bias
+//                            error instead (1e-3 rad/s: 1.1 deg in 20 s). So while the feet
+//                            stand still (the caller says so, e.g. standing before a walk,
+//                            and both feet are anchors in double support) the heading is
+//                            pulled to the anchors' and the bias is estimated, a critically
+//                            damped observer with both poles at -1 / gyro_heading_time_
+//                            constant_s; while walking the gyro alone, bias frozen.
 //                Invalid or stale IMU: the last base orientation is held (flag imu_valid);
 //                before any valid IMU sample, the base orientation is the one that puts
 //                the anchor soles flat at their anchors' heading.
@@ -125,7 +139,7 @@
 
 namespace softwalk {
 
-enum class YawSource : std::uint8_t { Anchor = 0, Imu = 1 };
+enum class YawSource : std::uint8_t { Anchor = 0, Imu = 1, Gyro = 2 };
 enum class AnchorBlend : std::uint8_t { ForceRatio = 0, Phase = 1 };
 enum class ComVelocitySource : std::uint8_t { Kinematic = 0, FiniteDifference = 1 };
 
@@ -138,7 +152,10 @@ struct EstimatorConfig {
   double min_zmp_force_N = 30.0;      ///< net ZMP defined at and above it (world z) [N]
   ComVelocitySource com_velocity_source = ComVelocitySource::Kinematic;
   double com_velocity_cutoff_hz = 20.0;  ///< first-order low-pass cut-off; <= 0: no filter
-  YawSource yaw_source = YawSource::Anchor;
+  YawSource yaw_source = YawSource::Gyro;
+  /// YawSource::Gyro: time constant of the heading's pull to the anchors and of the gyro
+  /// bias estimate while the feet stand still; <= 0: neither (the gyro as it reads) [s].
+  double gyro_heading_time_constant_s = 0.5;
   AnchorBlend anchor_blend = AnchorBlend::ForceRatio;
   bool compensate_foot_weight = true;  ///< remove the static weight of the links below the F/T
   double max_sensor_age_s = 0.05;      ///< older samples are stale; <= 0: no age check [s]
@@ -181,6 +198,7 @@ struct EstimatorOutput {
   bool zmp_valid = false;        ///< zmp_world computed this tick (else held)
   bool contact_mismatch = false;  ///< detector and WPG phase disagree on a foot
   bool anchor_fallback = false;   ///< anchors not from detector AND WPG (see header)
+  double gyro_bias_z_radps = 0.0;  ///< YawSource::Gyro: estimated bias about the vertical
 
   const FootEstimate& operator[](Side s) const { return foot[static_cast<size_t>(index(s))]; }
 };
@@ -195,11 +213,14 @@ class Estimator {
             const Eigen::Isometry3d& initial_right_sole_world);
 
   /// One tick. `expected_phase` is the WPG's support phase; `dsp_left_weight` is the left
-  /// foot's anchor weight in double support with AnchorBlend::Phase (ignored otherwise).
+  /// foot's anchor weight in double support with AnchorBlend::Phase (ignored otherwise);
+  /// `feet_still`: the feet are not moving on the ground (standing, not walking), so the
+  /// gyro heading may be corrected to the anchors' (YawSource::Gyro).
   /// Returns true when every input was valid and used. Real-time; before init() it
   /// returns false and does nothing.
   bool update(const hal::RobotState& state, StancePhase expected_phase,
-              double dsp_left_weight = std::numeric_limits<double>::quiet_NaN()) noexcept;
+              double dsp_left_weight = std::numeric_limits<double>::quiet_NaN(),
+              bool feet_still = false) noexcept;
 
   const EstimatorOutput& output() const { return out_; }
   const EstimatorConfig& config() const { return config_; }
@@ -225,7 +246,8 @@ class Estimator {
                      std::array<double, 2>& weights) const;
   /// Base orientation and position placing the weighted anchor soles on their anchors,
   /// from the provisional base orientation R0 (IMU roll/pitch) and X_base_sole_.
-  void solveBase(const std::array<double, 2>& weights, const Eigen::Matrix3d& R0,
+  /// `yaw` (when finite) is the turn about the world z applied to R0 instead of the anchors'.
+  void solveBase(const std::array<double, 2>& weights, const Eigen::Matrix3d& R0, double yaw,
                  Eigen::Matrix3d& R_world_base, Eigen::Vector3d& p_world_base) const;
 
   std::optional<KinematicModel> model_;
@@ -251,6 +273,9 @@ class Estimator {
       {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()}};
   Eigen::Matrix3d R_world_base_held_ = Eigen::Matrix3d::Identity();
   bool have_orientation_ = false;
+  int64_t last_imu_stamp_ns_ = 0;  ///< of the last IMU sample used (YawSource::Gyro)
+  bool have_imu_stamp_ = false;
+  double gyro_bias_z_ = 0.0;  ///< [rad/s] about the world vertical
   Eigen::Vector3d gyro_world_held_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d com_prev_world_ = Eigen::Vector3d::Zero();
   bool have_com_prev_ = false;

@@ -247,12 +247,18 @@ Scenario loadScenario(const std::string& path, ScenarioExtension* world,
   sa.early_touchdown_min_progress =
       step.getDouble("early_touchdown_min_progress", sa.early_touchdown_min_progress, 0.0, 1.0);
   step.finish();
-  auto estimator = controller.optionalChild("zmp_lag_estimator");
-  ZmpLagEstimatorConfig& ze = cc.zmp_lag_estimator;
-  ze.forgetting = estimator.getDouble("forgetting", ze.forgetting, 0.5, 1.0);
-  ze.min_excitation_m = estimator.getDouble("min_excitation_m", ze.min_excitation_m, 0.0, 0.1);
-  ze.min_information_m2 = estimator.getDouble("min_information_m2", ze.min_information_m2, 0.0, 1.0);
+  auto estimator = controller.optionalChild("estimator");
+  const std::string yaw = estimator.getChoice("yaw_source", {"anchor", "imu", "gyro"}, "gyro");
+  cc.estimator.yaw_source = yaw == "gyro" ? YawSource::Gyro : yaw == "imu" ? YawSource::Imu : YawSource::Anchor;
+  cc.estimator.gyro_heading_time_constant_s = estimator.getDouble(
+      "gyro_heading_time_constant_s", cc.estimator.gyro_heading_time_constant_s, 0.0, 60.0);
   estimator.finish();
+  auto lag_estimator = controller.optionalChild("zmp_lag_estimator");
+  ZmpLagEstimatorConfig& ze = cc.zmp_lag_estimator;
+  ze.forgetting = lag_estimator.getDouble("forgetting", ze.forgetting, 0.5, 1.0);
+  ze.min_excitation_m = lag_estimator.getDouble("min_excitation_m", ze.min_excitation_m, 0.0, 0.1);
+  ze.min_information_m2 = lag_estimator.getDouble("min_information_m2", ze.min_information_m2, 0.0, 1.0);
+  lag_estimator.finish();
   auto adaptation = controller.optionalChild("zmp_lag_adaptation");
   ZmpLagAdaptationConfig& za = cc.zmp_lag_adaptation;
   za.enabled = adaptation.getBool("enabled", za.enabled);
