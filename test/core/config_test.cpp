@@ -227,7 +227,7 @@ TEST(Config, ZmpLagAdaptationAndServoChangesLoad) {
 TEST(Config, EstimatorYawSourceLoads) {
   const std::string gravel = kConfigDir + "/scenarios/paper_gravel.yaml";
   EXPECT_EQ(sim::loadSimScenario(gravel).controller.estimator.yaw_source, YawSource::Gyro);
-  EXPECT_DOUBLE_EQ(sim::loadSimScenario(gravel).controller.estimator.gyro_heading_time_constant_s, 0.5);
+  EXPECT_DOUBLE_EQ(sim::loadSimScenario(gravel).controller.estimator.gyro_heading_time_constant_s, 0.0);
   const sim::SimScenario anchor = sim::loadSimScenario(
       gravel, {"controller.estimator={yaw_source: anchor, gyro_heading_time_constant_s: 2}"});
   EXPECT_EQ(anchor.controller.estimator.yaw_source, YawSource::Anchor);

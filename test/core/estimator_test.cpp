@@ -399,6 +399,7 @@ TEST(Estimator, GyroBiasIsLearntWhileStandingAndRemovedWhileWalking) {
   const double bias = 2e-3;  // rad/s about the world vertical
   EstimatorConfig config;
   ASSERT_EQ(config.yaw_source, YawSource::Gyro);
+  config.gyro_heading_time_constant_s = 0.5;
   const double tau = config.gyro_heading_time_constant_s;
   Estimator est = makeEstimator(hrp4, scene, config);
   const EstimatorOutput& out = est.output();

@@ -27,13 +27,18 @@
 //                            loaded (a soft sole on stones) turns the base with it, which
 //                            Anchor cannot see: the twist then enters the next foot's anchor
 //                            and the walk's odometry (docs/identification.md: 15 mm of COM
-//                            drift in 12 brisk steps). Gyro sees it, and drifts by the bias
-//                            error instead (1e-3 rad/s: 1.1 deg in 20 s). So while the feet
-//                            stand still (the caller says so, e.g. standing before a walk,
-//                            and both feet are anchors in double support) the heading is
-//                            pulled to the anchors' and the bias is estimated, a critically
-//                            damped observer with both poles at -1 / gyro_heading_time_
-//                            constant_s; while walking the gyro alone, bias frozen.
+//                            drift in 12 brisk steps). Gyro sees it, and drifts by the
+//                            gyro's bias instead (1e-3 rad/s: 1.1 deg in 20 s): it wants a
+//                            calibrated gyro. Optionally (gyro_heading_time_constant_s > 0),
+//                            while the feet stand still (the caller says so, e.g. standing
+//                            before a walk, and both feet are anchors in double support) the
+//                            heading is pulled to the anchors' and the bias about the
+//                            vertical estimated, a critically damped observer with both
+//                            poles at -1 / gyro_heading_time_constant_s; while walking the
+//                            gyro alone, bias frozen. Off by default: soft soles on stones
+//                            settle in yaw while the robot stands (0.4 deg in 1.4 s, both
+//                            feet together), which the observer takes for a bias
+//                            (docs/identification.md, "Heading odometry").
 //                Invalid or stale IMU: the last base orientation is held (flag imu_valid);
 //                before any valid IMU sample, the base orientation is the one that puts
 //                the anchor soles flat at their anchors' heading.
@@ -155,7 +160,7 @@ struct EstimatorConfig {
   YawSource yaw_source = YawSource::Gyro;
   /// YawSource::Gyro: time constant of the heading's pull to the anchors and of the gyro
   /// bias estimate while the feet stand still; <= 0: neither (the gyro as it reads) [s].
-  double gyro_heading_time_constant_s = 0.5;
+  double gyro_heading_time_constant_s = 0.0;
   AnchorBlend anchor_blend = AnchorBlend::ForceRatio;
   bool compensate_foot_weight = true;  ///< remove the static weight of the links below the F/T
   double max_sensor_age_s = 0.05;      ///< older samples are stale; <= 0: no age check [s]

@@ -65,11 +65,17 @@ void WalkMetrics::observe(const ControllerTelemetry& tel, const EstimatorOutput&
   if (tel.state != ControllerState::Walking) return;
   com_error_sq_sum += (truth.com_pos_world.head<2>() - tel.reference.com_pos_world.head<2>()).squaredNorm();
   zmp_error_sq_sum += (est.zmp_world.head<2>() - tel.reference.zmp_world).squaredNorm();
+  com_estimate_sq_sum += (est.com_pos_world.head<2>() - truth.com_pos_world.head<2>()).squaredNorm();
+  const auto heading = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
+  max_heading_error_rad = std::max(
+      max_heading_error_rad, std::abs(std::remainder(heading(est.base_pose_world) - heading(truth.base_pose_world),
+                                                     2.0 * 3.14159265358979323846)));
   ++samples;
   if (!geometry2d::contains(tel.support_world, est.zmp_world.head<2>(), 1e-3)) ++zmp_outside_ticks;
 }
 
 double WalkMetrics::comRms() const { return samples ? std::sqrt(com_error_sq_sum / samples) : 0.0; }
+double WalkMetrics::comEstimateRms() const { return samples ? std::sqrt(com_estimate_sq_sum / samples) : 0.0; }
 double WalkMetrics::zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
 
 bool runEpisode(ControlLoop& loop, const sim::SimScenario& scenario, const EpisodeOptions& opt,
@@ -206,6 +212,14 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
                                            {"x_design_s", tel.zmp_lag_design_s.x()},
                                            {"y_design_s", tel.zmp_lag_design_s.y()},
                                            {"adaptive", controller.config().zmp_lag_adaptation.enabled ? 1.0 : 0.0}});
+  // The estimator against the truth while walking (its odometry drifts, the controller
+  // tracks the estimate).
+  const YawSource yaw_source = controller.config().estimator.yaw_source;
+  summary.set("yaw_source", yaw_source == YawSource::Gyro ? "gyro" : yaw_source == YawSource::Imu ? "imu" : "anchor");
+  summary.setObject("estimator",
+                    {{"com_error_rms_m", r.metrics.comEstimateRms()},
+                     {"max_heading_error_deg", r.metrics.max_heading_error_rad * 180.0 / 3.14159265358979323846},
+                     {"gyro_bias_z_radps", controller.estimate().gyro_bias_z_radps}});
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
   if (safety.event_count > 0) {

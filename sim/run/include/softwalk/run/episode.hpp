@@ -29,10 +29,15 @@ struct WalkMetrics {
   long long zmp_outside_ticks = 0;
   long long ik_ticks = 0;              ///< ticks the whole-body kinematics ran (any state)
   long long ik_closed_form_ticks = 0;  ///< of which solved by the closed-form legs
+  /// The estimator against the truth while walking: its horizontal COM, and the base
+  /// heading (odometry: anchors, gyro).
+  double com_estimate_sq_sum = 0.0;
+  double max_heading_error_rad = 0.0;
 
   void observe(const ControllerTelemetry& tel, const EstimatorOutput& est, const hal::SimGroundTruth& truth);
   double comRms() const;
   double zmpRms() const;
+  double comEstimateRms() const;
 };
 
 struct EpisodeOptions {
