@@ -367,8 +367,9 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   anchorWeights(anchor_now, expected_phase, dsp_left_weight, weights);
   solveBase(weights, R0, yaw, R_world_base, p_world_base);
   const double tau = config_.gyro_heading_time_constant_s;
-  if (gyro_dt > 0.0 && tau > 0.0 && feet_still && anchor_now[0] && anchor_now[1] &&
-      expected_phase == StancePhase::DoubleSupport) {
+  const bool observe = gyro_dt > 0.0 && tau > 0.0 && feet_still && anchor_now[0] && anchor_now[1] &&
+                       expected_phase == StancePhase::DoubleSupport;
+  if (observe) {
     // Feet standing still: the anchors' heading is the reference. Observer
     // psi' = w - b + (2 / tau) nu, b' = -nu / tau^2, nu = psi_anchors - psi (both poles at
     // -1 / tau): the heading error decays and the bias converges to the gyro's.
@@ -382,6 +383,15 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
     solveBase(weights, R0, yaw, R_world_base, p_world_base);
   }
   anchor_ = anchor_now;
+  if (config_.yaw_source != YawSource::Anchor && !observe) {
+    // The heading does not come from the anchors: an anchor's heading follows its sole, so
+    // that a loaded sole that twists on the ground is commanded where it is (Controller:
+    // a foot in contact is held at its anchor), not turned back to its touch-down heading
+    // against the ground through the body. (While the gyro observer runs, the anchors are
+    // its reference and hold.)
+    for (size_t k = 0; k < 2; ++k)
+      if (anchor_now[k]) anchor_heading_[k] = heading(R_world_base * X_base_sole_[k].linear());
+  }
 
   // 5. The estimated base. The kinematics of step 1 stay in the base frame: only the few
   // world quantities below are mapped, instead of moving every frame.

@@ -365,8 +365,13 @@ TEST(Estimator, GyroYawFollowsATwistingStanceSoleThatTheAnchorsMiss) {
       // Roll and pitch are the IMU's either way.
       EXPECT_LT((out.base_pose_world.linear().transpose().col(2) -
                  scene.base_pose_world.linear().transpose().col(2)).norm(), kTol);
-      // The left sole origin stays on its anchor: the base turned about it.
+      // The left sole origin stays on its anchor: the base turned about it. Its anchor's
+      // heading is the sole's as estimated with Gyro (the foot is commanded where it is),
+      // its touch-down heading with Anchor.
       EXPECT_LT((out[Side::Left].sole_pose_world.translation() - pivot).norm(), 1e-9);
+      const double left_anchor_heading = headingOf(out[Side::Left].anchor_pose_world.linear());
+      EXPECT_NEAR(std::remainder(left_anchor_heading - headingOf(scene.solePose(Side::Left).linear()), 2.0 * M_PI),
+                  source == YawSource::Gyro ? drift : -twist, 1e-9);
       // The right foot lands: its anchor is its true pose with Gyro (the bias aside), the
       // true pose turned back by the twist about the left sole with Anchor.
       scene.base_ang_vel_world.setZero();

@@ -51,6 +51,12 @@
 //                current estimate, height set to the ground height: terrain-blind, flat
 //                ground at the initial sole height, the mean of the two initial sole
 //                heights). init() takes the initial world stance as the first anchors.
+//                With a yaw source other than Anchor, an anchor's heading follows its
+//                sole's estimated heading while it is an anchor (held while the gyro
+//                observer runs): the controller holds a foot in contact at its anchor, and
+//                a sole that twists under load must be held where it is, not turned back
+//                through the body (paper_gravel seed 8017 at T_p 0.44 s: the body yawed
+//                5 deg and fell).
 //   Which feet   a foot is an anchor when the contact detector says it is loaded AND the
 //                WPG's expected phase has it on the ground: a foot the WPG swings is never
 //                an anchor, even when loaded (early touchdown, scuffing). If that leaves
