@@ -6,15 +6,18 @@
 // library's (softwalk/run/episode.hpp); this file parses the command line and reports.
 //
 // Exit codes: 0 the scenario completed, 1 the run failed (the robot fell or the HAL
-// failed), 2 usage or configuration error.
+// failed), 2 usage or configuration error, 128 + N stopped by signal N (SIGINT 130,
+// SIGTERM 143) with the log and the summary written up to it.
 #include "softwalk/run/sim_backends.hpp"
 #include "softwalk/run/sim_episode.hpp"
 #include "softwalk/sim/scenario.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -67,6 +70,19 @@ int fail(const std::string& message, int code) {
   return code;
 }
 
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void recordStopSignal(int signal_number) { g_stop_signal = signal_number; }
+
+/// SIGINT and SIGTERM end the episode at its next tick (the log closed whole, the summary
+/// `interrupted`) instead of killing the process mid-write; SA_RESETHAND: a second one kills.
+void stopOnSignals() {
+  struct sigaction action {};
+  action.sa_handler = recordStopSignal;
+  action.sa_flags = SA_RESETHAND;
+  sigemptyset(&action.sa_mask);
+  for (const int signal_number : {SIGINT, SIGTERM}) ::sigaction(signal_number, &action, nullptr);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -74,7 +90,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "softwalk-sim: run a scenario with the softwalk controller in the loop (MuJoCo, lockstep).\n"
       "Exit codes: 0 completed (fault campaign: every fault as documented), 1 failed (fell, HAL\n"
-      "error, a fault not detected or not ending in its safe state), 2 usage or configuration error."};
+      "error, a fault not detected or not ending in its safe state), 2 usage or configuration error,\n"
+      "128 + N stopped by signal N (SIGINT 130, SIGTERM 143: the log and the summary are written up\n"
+      "to the signal, the summary says \"interrupted\"; a second signal kills)."};
   app.add_option("--scenario", opt.scenario, "Scenario YAML (config/scenarios/*.yaml)")
       ->capture_default_str();
   app.add_option("--set", opt.overrides,
@@ -161,6 +179,8 @@ int main(int argc, char** argv) {
   ro.render_dir = opt.render_dir;
   ro.render_fps = opt.render_fps;
   ro.quiet = opt.quiet;
+  ro.stop_signal = &g_stop_signal;
+  stopOnSignals();
   run::JsonSummary summary;
   bool ok = false;
   if (const int code = run::runScenario(scenario, ro, summary, ok); code >= 0) return code;
@@ -168,5 +188,6 @@ int main(int argc, char** argv) {
     std::string error;
     if (!summary.write(opt.summary, error)) return fail(error, kExitFailed);
   }
+  if (g_stop_signal != 0) return 128 + g_stop_signal;
   return ok ? kExitCompleted : kExitFailed;
 }

@@ -86,6 +86,13 @@ foreach(t ${SOFTWALK_CLI_TESTS})
   get_filename_component(name ${t} NAME_WE)
   add_test(NAME cli.${name} COMMAND bash ${t} $<TARGET_FILE:softwalk-sim> ${SOFTWALK_SOURCE_CONFIG_DIR})
 endforeach()
+# A signal mid-run leaves a whole log and an interrupted summary (test/sim/signal_log.sh).
+if(TARGET softwalk-sim AND TARGET softwalk-log-export)
+  foreach(sig INT TERM)
+    add_test(NAME sim.log_on_SIG${sig} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim/signal_log.sh
+      $<TARGET_FILE:softwalk-sim> $<TARGET_FILE:softwalk-log-export> ${SOFTWALK_SOURCE_CONFIG_DIR} ${sig})
+  endforeach()
+endif()
 # cli.robot_setup (test/cli/robot_setup.sh) runs softwalk-robot-setup too.
 if(TEST cli.robot_setup AND TARGET softwalk-robot-setup)
   set_tests_properties(cli.robot_setup PROPERTIES TIMEOUT 300

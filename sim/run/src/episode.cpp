@@ -3,6 +3,7 @@
 #include "softwalk/support_area.hpp"
 
 #include <algorithm>
+#include <csignal>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -75,6 +76,15 @@ void WalkMetrics::observe(const ControllerTelemetry& tel, const EstimatorOutput&
 }
 
 double WalkMetrics::comRms() const { return samples ? std::sqrt(com_error_sq_sum / samples) : 0.0; }
+const char* signalName(int signal_number) {
+  switch (signal_number) {
+    case SIGINT: return "SIGINT";
+    case SIGTERM: return "SIGTERM";
+    case SIGHUP: return "SIGHUP";
+    default: return "a signal";
+  }
+}
+
 double WalkMetrics::comEstimateRms() const { return samples ? std::sqrt(com_estimate_sq_sum / samples) : 0.0; }
 double WalkMetrics::zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
 
@@ -94,6 +104,12 @@ bool runEpisode(ControlLoop& loop, const sim::SimScenario& scenario, const Episo
 
   const auto wall_start = std::chrono::steady_clock::now();
   for (long long k = 0; k < r.num_ticks; ++k) {
+    if (opt.stop_signal && *opt.stop_signal != 0) {
+      r.interrupted_by = *opt.stop_signal;
+      r.failure = std::string("interrupted by ") + signalName(r.interrupted_by) + " at t = " +
+                  std::to_string(static_cast<double>(k) * dt) + " s";
+      break;
+    }
     if (opt.before_tick) opt.before_tick();
     const TickResult t = loop.tick();
     if (t.read != HalStatus::Ok) {
@@ -235,6 +251,8 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   summary.set("tick_time_max_us", tick_max);
   summary.set("tick_time_p99_us", tick_p99);
   summary.set("final_state", toString(controller.state()));
+  summary.set("interrupted", r.interrupted_by != 0);
+  if (r.interrupted_by != 0) summary.set("interrupted_by", signalName(r.interrupted_by));
   loop.backend().summarize(summary);
 }
 

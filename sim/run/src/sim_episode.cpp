@@ -65,6 +65,7 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
   if (fault) eo.run_s = std::min(eo.run_s, fault->at_s + scenario.can.episode_after_s);
   eo.stop_on_fall = fault == nullptr;  // a fault episode goes on: the safe state matters
   eo.fall = scenario.fall;
+  eo.stop_signal = opt.stop_signal;
   sim::TelemetryLog telemetry_log;
   sim::TelemetryPublisher live;
   if (!opt.log.empty() || !opt.lcm_url.empty()) {
@@ -146,7 +147,8 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
                    hal::toString(loop.filter().level()), ok ? "passed" : "FAILED");
     } else {
       std::fprintf(stderr, "%s: %s %s: %.2f s simulated in %.2f s (%.1fx real time)%s%s\n", opt.program.c_str(),
-                   scenario.name.c_str(), r.completed ? "completed" : "FAILED", r.sim_s, r.wall_s,
+                   scenario.name.c_str(),
+                   r.completed ? "completed" : r.interrupted_by != 0 ? "interrupted" : "FAILED", r.sim_s, r.wall_s,
                    r.wall_s > 0 ? r.sim_s / r.wall_s : 0.0, r.failure.empty() ? "" : ": ", r.failure.c_str());
     }
   }
@@ -195,6 +197,11 @@ int runScenario(const sim::SimScenario& scenario, const SimRunOptions& opt, Json
       if (code >= 0) return code;
       passed += ep_ok ? 1 : 0;
       episodes += (k ? "," : "") + ep.toString();
+      if (opt.stop_signal && *opt.stop_signal != 0) {  // the rest is not run
+        summary.set("interrupted", true);
+        summary.set("interrupted_by", signalName(*opt.stop_signal));
+        break;
+      }
       if (!opt.quiet)
         std::fprintf(stderr, "%s: %s: fault %zu / %zu done\n", opt.program.c_str(), scenario.name.c_str(), k + 1, faults.size());
     }

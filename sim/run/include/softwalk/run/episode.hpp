@@ -8,6 +8,7 @@
 #include "softwalk/telemetry/telemetry_log.hpp"
 #include "softwalk/telemetry/telemetry_publisher.hpp"
 
+#include <csignal>
 #include <functional>
 #include <string>
 #include <vector>
@@ -53,6 +54,9 @@ struct EpisodeOptions {
   std::function<bool(RunError& error)> after_tick;
   /// Progress: called every tenth of the episode with the ticks done.
   std::function<void(long long ticks_done, long long num_ticks)> progress;
+  /// Polled before every tick; a non-zero signal number ends the episode there
+  /// (EpisodeResult::interrupted_by). Null: never.
+  const volatile std::sig_atomic_t* stop_signal = nullptr;
 };
 
 struct EpisodeResult {
@@ -63,6 +67,7 @@ struct EpisodeResult {
   bool hal_failed = false;
   bool non_finite = false;   ///< a non-finite joint reading or applied command
   bool completed = false;    ///< ran its duration, walk finished, no fall, failsafe or HAL failure
+  int interrupted_by = 0;    ///< the signal that ended the episode early (SIGINT, SIGTERM), or 0
   std::string failure;       ///< the first reason it did not complete; empty if it did
   double max_tilt_deg = 0.0;
   double wall_s = 0.0;
@@ -72,6 +77,9 @@ struct EpisodeResult {
   Eigen::Vector3d com_start = Eigen::Vector3d::Zero();
   hal::SimGroundTruth truth;  ///< at the end
 };
+
+/// "SIGINT", "SIGTERM", "SIGHUP", else "a signal".
+const char* signalName(int signal_number);
 
 /// The whole text of a file ("" if it cannot be read): the configuration a log records.
 std::string readTextFile(const std::string& path);

@@ -5,6 +5,7 @@
 
 #include "softwalk/run/sim_backends.hpp"
 
+#include <csignal>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct SimRunOptions {
   double render_fps = 10.0;
   bool quiet = false;          ///< no progress on stderr
   std::string program = "softwalk-sim";  ///< prefix of its messages
+  /// Set asynchronously (a signal handler) to a signal number: the episode ends at the next
+  /// tick, its log closed whole, its summary `interrupted`. Null: never.
+  const volatile std::sig_atomic_t* stop_signal = nullptr;
 };
 
 /// Runs `scenario` (validating the options against it: can.faults need hal can, --fault N
