@@ -93,10 +93,10 @@ class ZmpLagEstimator {
 };
 
 /// Online T_p of the ZMP-COM gains from the lag estimate (issue 15; docs/identification.md,
-/// "Adaptation"). The estimate is the closed loop's first-order lag, about a tenth of the
-/// T_p that the pole-placement formula of section III-B tracks best with (the zmp_lag_sweep
-/// campaign: 0.22-0.44 s on the nominal plant, 0.44-0.88 s with servos half as stiff,
-/// while the estimate reads 0.02-0.04 s and 0.03-0.08 s). So the design follows
+/// "Adaptation"). The estimate is the closed loop's first-order lag, a tenth to a twentieth
+/// of the T_p that the pole-placement formula of section III-B tracks best with (the
+/// zmp_lag_sweep campaign: 0.44 s on the nominal plant, 0.44-0.88 s with servos half as
+/// stiff, while the estimate reads 0.02-0.04 s and 0.03-0.08 s). So the design follows
 ///   T_p* = clamp(design_ratio x estimate, min_lag_s, max_lag_s)   (per axis, 0 = x, 1 = y),
 /// moving towards it by at most max_log_rate_per_s in ln T_p per second, and holding while
 /// the estimate is not confident (the controller also holds it while not walking). Because
@@ -105,9 +105,10 @@ class ZmpLagEstimator {
 /// (about 0.3 in the sweep).
 struct ZmpLagAdaptationConfig {
   bool enabled = false;          ///< false: the gains keep the configured T_p
-  /// Design T_p over the estimated lag, per world axis x, y [-].
-  double design_ratio_x = 10.0;
-  double design_ratio_y = 10.0;
+  /// Design T_p over the estimated lag, per world axis x, y [-] (chosen on seeds 8100-8119
+  /// of four walks on gravel: docs/identification.md, "Settings").
+  double design_ratio_x = 20.0;
+  double design_ratio_y = 15.0;
   double min_lag_s = 0.05;       ///< bounds of the adapted T_p [s]
   double max_lag_s = 1.0;
   double max_log_rate_per_s = 1.0;  ///< |d ln T_p / dt| bound [1/s]: x2.7 in a second at most
