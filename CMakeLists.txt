@@ -15,6 +15,14 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SOFTWALK_BUILD_TESTS "Build the gtest suite" ON)
 option(SOFTWALK_BUILD_BENCHMARKS "Build softwalk-bench (Google Benchmark)" ON)
 option(SOFTWALK_WERROR "Treat warnings as errors" OFF)
+# Sanitizer builds (tools/check.sh --sanitize): every target of ours instrumented. Errors
+# abort the process (no recovery), so a report fails the test that hit it.
+set(SOFTWALK_SANITIZE "" CACHE STRING
+  "Sanitizers for every target, as for -fsanitize= (address,undefined or thread); empty: none")
+if(SOFTWALK_SANITIZE)
+  add_compile_options(-fsanitize=${SOFTWALK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${SOFTWALK_SANITIZE})
+endif()
 
 # Warnings for our own targets only (third-party headers are included as SYSTEM).
 add_library(softwalk_warnings INTERFACE)

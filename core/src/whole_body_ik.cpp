@@ -223,7 +223,10 @@ void WholeBodyIk::init(const KinematicModel& model, const RobotDescription& robo
   q_trial_.setZero(nj);
   leg_cos_sin_.setZero(2 * nj);
   posture_err_.setZero(nj);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(nv);
+  // Sized here so that the tick's compute() never allocates. Not by moving in LLT(nv):
+  // Eigen 3.4's sizing constructor leaves its ComputationInfo uninitialised and the move
+  // copies it (UndefinedBehaviorSanitizer: not a valid value for 'ComputationInfo').
+  llt_.compute(Eigen::MatrixXd::Identity(nv, nv));
   initClosedForm(robot, leg_joint, is_leg, why_not);
 }
 
