@@ -125,6 +125,8 @@ if(TARGET softwalk-robot)
   foreach(sig INT TERM)
     add_test(NAME robot.stop_on_SIG${sig} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/signal_stop.sh
       $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR} ${sig})
+    add_test(NAME robot.log_on_SIG${sig} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/signal_log.sh
+      $<TARGET_FILE:softwalk-robot> $<TARGET_FILE:softwalk-log-export> ${SOFTWALK_SOURCE_CONFIG_DIR} ${sig})
   endforeach()
   add_test(NAME robot.telemetry_log COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/telemetry_log.sh
     $<TARGET_FILE:softwalk-robot> $<TARGET_FILE:softwalk-log-export> ${SOFTWALK_SOURCE_CONFIG_DIR})
