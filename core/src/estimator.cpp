@@ -278,19 +278,20 @@ bool Estimator::update(const hal::RobotState& state, StancePhase expected_phase,
   double gyro_dt = 0.0;
   if (config_.yaw_source == YawSource::Imu) {
     yaw = 0.0;
-  } else if (config_.yaw_source == YawSource::Gyro && have_orientation_ && !imu_ok) {
-    yaw = 0.0;  // the held orientation's
   } else if (config_.yaw_source == YawSource::Gyro && have_orientation_) {
-    // Attitude propagated by the gyro (base axes) over the samples' interval; its heading
-    // replaces R0's, R0 keeping the IMU's gravity direction.
-    gyro_dt = config_.control_period_s;
-    if (have_imu_stamp_)
-      gyro_dt = std::clamp(1e-9 * static_cast<double>(state.imu.stamp_ns - last_imu_stamp_ns_), 0.0, 0.1);
-    const Eigen::Vector3d rotation = R_base_imu_ * state.imu.angular_velocity_imu * gyro_dt;
-    const double angle = rotation.norm();
-    Eigen::Matrix3d R_pred = R_world_base_held_;
-    if (angle > 0.0) R_pred = R_pred * Eigen::AngleAxisd(angle, rotation / angle).toRotationMatrix();
-    yaw = wrapAngle(heading(R_pred) - gyro_bias_z_ * gyro_dt - heading(R0));
+    yaw = 0.0;  // no IMU sample: the held orientation's
+    if (imu_ok) {
+      // Attitude propagated by the gyro (base axes) over the samples' interval; its heading
+      // replaces R0's, R0 keeping the IMU's gravity direction.
+      gyro_dt = config_.control_period_s;
+      if (have_imu_stamp_)
+        gyro_dt = std::clamp(1e-9 * static_cast<double>(state.imu.stamp_ns - last_imu_stamp_ns_), 0.0, 0.1);
+      const Eigen::Vector3d rotation = R_base_imu_ * state.imu.angular_velocity_imu * gyro_dt;
+      const double angle = rotation.norm();
+      Eigen::Matrix3d R_pred = R_world_base_held_;
+      if (angle > 0.0) R_pred = R_pred * Eigen::AngleAxisd(angle, rotation / angle).toRotationMatrix();
+      yaw = wrapAngle(heading(R_pred) - gyro_bias_z_ * gyro_dt - heading(R0));
+    }
   }
   if (imu_ok) {
     last_imu_stamp_ns_ = state.imu.stamp_ns;

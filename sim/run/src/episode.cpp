@@ -15,6 +15,8 @@ using hal::HalStatus;
 
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 bool stateFinite(const hal::RobotState& st) {
   for (Eigen::Index i = 0; i < st.joint_position.size(); ++i)
     if (st.joint_valid[i] && (!std::isfinite(st.joint_position[i]) || !std::isfinite(st.joint_velocity[i])))
@@ -70,12 +72,15 @@ void WalkMetrics::observe(const ControllerTelemetry& tel, const EstimatorOutput&
   const auto heading = [](const Eigen::Isometry3d& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
   max_heading_error_rad = std::max(
       max_heading_error_rad, std::abs(std::remainder(heading(est.base_pose_world) - heading(truth.base_pose_world),
-                                                     2.0 * 3.14159265358979323846)));
+                                                     2.0 * kPi)));
   ++samples;
   if (!geometry2d::contains(tel.support_world, est.zmp_world.head<2>(), 1e-3)) ++zmp_outside_ticks;
 }
 
 double WalkMetrics::comRms() const { return samples ? std::sqrt(com_error_sq_sum / samples) : 0.0; }
+double WalkMetrics::comEstimateRms() const { return samples ? std::sqrt(com_estimate_sq_sum / samples) : 0.0; }
+double WalkMetrics::zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
+
 const char* signalName(int signal_number) {
   switch (signal_number) {
     case SIGINT: return "SIGINT";
@@ -84,9 +89,6 @@ const char* signalName(int signal_number) {
     default: return "a signal";
   }
 }
-
-double WalkMetrics::comEstimateRms() const { return samples ? std::sqrt(com_estimate_sq_sum / samples) : 0.0; }
-double WalkMetrics::zmpRms() const { return samples ? std::sqrt(zmp_error_sq_sum / samples) : 0.0; }
 
 bool runEpisode(ControlLoop& loop, const sim::SimScenario& scenario, const EpisodeOptions& opt,
                 EpisodeResult& r, RunError& error) {
@@ -234,7 +236,7 @@ void summarizeEpisode(const ControlLoop& loop, const sim::SimScenario& scenario,
   summary.set("yaw_source", yaw_source == YawSource::Gyro ? "gyro" : yaw_source == YawSource::Imu ? "imu" : "anchor");
   summary.setObject("estimator",
                     {{"com_error_rms_m", r.metrics.comEstimateRms()},
-                     {"max_heading_error_deg", r.metrics.max_heading_error_rad * 180.0 / 3.14159265358979323846},
+                     {"max_heading_error_deg", r.metrics.max_heading_error_rad * 180.0 / kPi},
                      {"gyro_bias_z_radps", controller.estimate().gyro_bias_z_radps}});
   summary.set("safety_events", static_cast<long long>(safety.event_count));
   summary.set("safe_state", hal::toString(loop.filter().level()));
