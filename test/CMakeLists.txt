@@ -117,9 +117,17 @@ set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
 # softwalk-robot (tools/robot): the pacer and the real-time helpers (gtest), and the
 # runner's command line, signal stop and real-time permission errors (shell).
 if(TARGET softwalk-robot)
-  add_executable(softwalk_robot_tests robot/pacer_test.cpp robot/realtime_test.cpp)
+  add_executable(softwalk_robot_tests robot/pacer_test.cpp robot/realtime_test.cpp robot/state_trigger_test.cpp)
   target_link_libraries(softwalk_robot_tests PRIVATE softwalk_robot_rt GTest::gtest_main softwalk_warnings)
   gtest_discover_tests(softwalk_robot_tests DISCOVERY_TIMEOUT 60)
+  # pacing.mode state_triggered: the trigger on the LCM HAL, a fake bridge on another thread.
+  if(TARGET softwalk_hal_lcm)
+    add_executable(softwalk_robot_trigger_tests robot/state_trigger_lcm_test.cpp)
+    target_include_directories(softwalk_robot_trigger_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
+    target_link_libraries(softwalk_robot_trigger_tests PRIVATE softwalk_robot_rt softwalk_hal_lcm GTest::gtest_main
+      softwalk_warnings)
+    gtest_discover_tests(softwalk_robot_trigger_tests DISCOVERY_TIMEOUT 60)
+  endif()
   add_test(NAME robot.usage_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot/usage_errors.sh
     $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
   foreach(sig INT TERM)

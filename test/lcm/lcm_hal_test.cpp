@@ -2,13 +2,14 @@
 // values bit for bit through the link, sequence numbers and echoes, duplicates and old
 // states dropped, late echoes, stale detection (and the safety filter's events on it), the
 // bridge's watchdog (and the filter's event), a state without a command, backend errors,
-// sessions, and lockstep determinism.
+// sessions, lockstep determinism, and waitForState() (one state of a backlog per read).
 #include "lcm_rig.hpp"
 
 #include "softwalk/hal/safety_filter.hpp"
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -342,6 +343,58 @@ TEST(LcmHal, StaleAfterStaleTicksReadsWithoutState) {
   EXPECT_TRUE(r.state.joint_valid.all());
   EXPECT_GT(r.state.stamp_ns, stamp);
   for (JointStatus s : r.state.joint_status) EXPECT_EQ(s, JointStatus::Ok);
+}
+
+TEST(LcmHal, WaitForStateHandsOutABacklogOneStatePerRead) {
+  {
+    LcmHal unconfigured{LcmHalOptions{}};
+    EXPECT_EQ(unconfigured.waitForState(0), LcmHal::StateWait::Error);
+  }
+  Rig r;
+  ASSERT_NO_FATAL_FAILURE(r.start());
+  // The activation state was read by start(): nothing waits now, and the wait lasts its timeout.
+  const int64_t seq = r.hal->counters().last_state_sequence;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(r.hal->waitForState(3'000'000), LcmHal::StateWait::Timeout);
+  EXPECT_GE(std::chrono::steady_clock::now() - t0, std::chrono::milliseconds(3));
+
+  // Three commands, then the bridge runs: three states wait. Each wait ends at one of them
+  // and the read after it returns that one, not the newest.
+  for (int k = 0; k < 3; ++k) ASSERT_EQ(r.hal->write(r.command, r.applied), HalStatus::Ok);
+  r.bridge->service();
+  int64_t stamp = r.state.stamp_ns;
+  for (int k = 1; k <= 3; ++k) {
+    ASSERT_EQ(r.hal->waitForState(0), LcmHal::StateWait::Arrived) << k;
+    ASSERT_EQ(r.hal->read(r.state), HalStatus::Ok);
+    EXPECT_EQ(r.hal->counters().last_state_sequence, seq + k);
+    EXPECT_GT(r.state.stamp_ns, stamp) << k;
+    EXPECT_TRUE(r.state.joint_valid.all()) << k;
+    stamp = r.state.stamp_ns;
+  }
+  EXPECT_EQ(r.hal->waitForState(0), LcmHal::StateWait::Timeout);
+  EXPECT_EQ(r.hal->counters().stale_reads, 0u);
+
+  // A refused message does not end the wait; the good state behind it does.
+  RawCapture states(r.lcm, r.hal->stateChannel());
+  ASSERT_EQ(r.hal->write(r.command, r.applied), HalStatus::Ok);
+  r.bridge->service();
+  ASSERT_EQ(r.hal->waitForState(0), LcmHal::StateWait::Arrived);
+  ASSERT_EQ(r.hal->read(r.state), HalStatus::Ok);
+  ASSERT_EQ(states.messages().size(), 1u);
+  const std::vector<uint8_t> again = states.last();  // a duplicate, then a new state
+  ASSERT_EQ(r.hal->write(r.command, r.applied), HalStatus::Ok);
+  r.lcm.publish(r.hal->stateChannel(), again.data(), static_cast<unsigned>(again.size()));
+  r.bridge->service();
+  ASSERT_EQ(r.hal->waitForState(0), LcmHal::StateWait::Arrived);
+  EXPECT_EQ(r.hal->counters().rejected_duplicate, 1u);
+  ASSERT_EQ(r.hal->read(r.state), HalStatus::Ok);
+  EXPECT_EQ(r.hal->counters().last_state_sequence, seq + 5);
+
+  // Without the wait, read() takes the newest of a backlog (the free-running loop's way).
+  for (int k = 0; k < 3; ++k) ASSERT_EQ(r.hal->write(r.command, r.applied), HalStatus::Ok);
+  r.bridge->service();
+  ASSERT_EQ(r.hal->read(r.state), HalStatus::Ok);
+  EXPECT_EQ(r.hal->counters().last_state_sequence, seq + 8);
 }
 
 SafetyLimits fakeLimits(int n) {

@@ -7,10 +7,20 @@
 # With a fourth argument "walk" it runs the paper's gravel walk instead (21 s of real time,
 # not in CI: a stall of a process for more than the tolerances below, which a shared
 # virtual machine has now and then, fails it; docs/results.md).
-# Usage: sim_robot_tcpq.sh SIM ROBOT CONFIG_DIR [walk]. Exit 77 (skip) without a namespace
-# or relay.
+# The fifth argument is the runner's pacing.mode: free_running (the default; with freshness
+# tolerances of 0.5 s, see run()) or state_triggered (each tick released by the bridge's
+# state; with the default tolerances of 15 ms, the bridge's watchdog included).
+# SOFTWALK_TOLERANCES=default or relaxed overrides that choice of tolerances.
+# Usage: sim_robot_tcpq.sh SIM ROBOT CONFIG_DIR [stand|walk] [free_running|state_triggered].
+# Exit 77 (skip) without a namespace or relay.
 set -u
-sim="$1"; robot="$2"; config="$3"; mode="${4:-stand}"
+sim="$1"; robot="$2"; config="$3"; mode="${4:-stand}"; pacing="${5:-free_running}"
+case "$pacing" in
+  free_running) tolerances="${SOFTWALK_TOLERANCES:-relaxed}" ;;
+  state_triggered) tolerances="${SOFTWALK_TOLERANCES:-default}" ;;
+  *) echo "usage: $0 SIM ROBOT CONFIG_DIR [stand|walk] [free_running|state_triggered]"; exit 2 ;;
+esac
+[[ $tolerances == default || $tolerances == relaxed ]] || { echo "SOFTWALK_TOLERANCES: default or relaxed"; exit 2; }
 port=7701
 url="tcpq://127.0.0.1:$port"
 jar=/usr/share/java/lcm.jar
@@ -38,19 +48,24 @@ for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null && brea
 
 run() {  # run NAME SCENARIO DURATION [SIGNAL_AFTER_S]
   local name="$1" scenario="$2" duration="$3" signal_after="${4:-}"
-  # Freshness tolerances of 0.5 s instead of 15 ms (and the bridge's watchdog likewise):
-  # this test runs on shared virtual machines that stall a process for tens of
-  # milliseconds now and then, and must not fail for the machine's timing; a dedicated
-  # control PC keeps the defaults (docs/results.md has runs with both).
-  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\", stale_ticks: 100, echo_lag_tolerance: 100}" \
+  # relaxed: freshness tolerances of 0.5 s instead of 15 ms (and the bridge's watchdog
+  # likewise): free-running on shared virtual machines that stall a process for tens of
+  # milliseconds now and then, this test must not fail for the machine's timing; a
+  # dedicated control PC keeps the defaults (docs/results.md has runs with both).
+  local hal_tol="" safety=() watchdog=()
+  if [[ $tolerances == relaxed ]]; then
+    hal_tol=", stale_ticks: 100, echo_lag_tolerance: 100"
+    safety=("safety: {joint_stale_ticks: 100, state_stale_ticks: 100, max_stamp_gap_periods: 100}")
+    watchdog=(--bridge-watchdog-periods 100)
+  fi
+  printf '%s\n' "scenario: $scenario" "hal: {kind: lcm, url: \"$url\"$hal_tol}" "pacing: {mode: $pacing}" \
     "realtime: {lock_memory: true, fifo_priority: 40, required: false}" "duration_s: $duration" \
-    "safety: {joint_stale_ticks: 100, state_stale_ticks: 100, max_stamp_gap_periods: 100}" \
-    "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
+    "${safety[@]}" "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/$name.yaml"
   # The bridge stands for the robot's hardware process: real-time too where permitted (a
   # 15 ms stall of either side is a stale state, and the runner stops in damped hold).
   local rt=()
   chrt -f 30 true 2>/dev/null && rt=(chrt -f 30)
-  "${rt[@]}" "$sim" --scenario "$scenario" --bridge "$url" --bridge-watchdog-periods 100 \
+  "${rt[@]}" "$sim" --scenario "$scenario" --bridge "$url" "${watchdog[@]}" \
     --summary "$tmp/$name.bridge.json" >"$tmp/$name.bridge.log" 2>&1 &
   local bridge=$!
   pids+=("$bridge")
@@ -78,7 +93,7 @@ else
   run walk "$tmp/gravel_standing.yaml" 4; seconds=4
 fi
 [[ $host_rc -eq 0 && $bridge_rc -eq 0 ]] || { echo "FAIL: $mode: robot exit $host_rc, bridge exit $bridge_rc"; exit 1; }
-$py - "$tmp/walk.bridge.json" "$seconds" <<'PY' || exit 1
+$py - "$tmp/walk.bridge.json" "$seconds" "$pacing" <<'PY' || exit 1
 import json, sys
 s = json.load(open(sys.argv[1]))
 b = s["lcm_bridge"]
@@ -89,11 +104,13 @@ if b["commands_rejected"] or b["watchdog_trips"]: bad.append("rejected %d, watch
 # The bridge runs on its own clock: it steps every period, with the newest command or the
 # last one again. Two free-running 200 Hz loops drift in phase, so some periods see two
 # commands (the older is superseded) and the next none; most periods still have a new one.
+# Triggered by the bridge's states, the runner answers each within the period: nearly all.
 periods = b["commands_applied"] + b["commands_repeated"]
+share = 0.8 if sys.argv[3] == "state_triggered" else 0.4
 if periods < float(sys.argv[2]) * 200 * 0.8: bad.append("only %d periods stepped" % periods)
-if b["commands_applied"] < 0.4 * periods: bad.append("only %d of %d periods had a new command" % (b["commands_applied"], periods))
+if b["commands_applied"] < share * periods: bad.append("only %d of %d periods had a new command" % (b["commands_applied"], periods))
 if bad: print("FAIL: bridge:", "; ".join(bad)); print(json.dumps(s, indent=1)); sys.exit(1)
-print("ok: bridge applied %d commands, %.1f s simulated, max tilt %.2f deg" % (b["commands_applied"], s["sim_time_s"], s["max_tilt_deg"]))
+print("ok: bridge applied %d commands in %d periods, %.1f s simulated, max tilt %.2f deg" % (b["commands_applied"], periods, s["sim_time_s"], s["max_tilt_deg"]))
 PY
 
 run stop "$config/scenarios/standing.yaml" 0 3
@@ -103,7 +120,7 @@ grep -q "stopped by SIGINT" "$tmp/stop.robot.log" && grep -q "safe state damped_
 # The bridge dies mid-run (SIGKILL): the runner sees the silence as the link's failure,
 # holds (damped hold, never servos off however long it lasts) and exits 1 naming it.
 printf '%s\n' "scenario: $config/scenarios/standing.yaml" \
-  "hal: {kind: lcm, url: \"$url\", stale_ticks: 20, echo_lag_tolerance: 20}" "duration_s: 3" \
+  "hal: {kind: lcm, url: \"$url\", stale_ticks: 20, echo_lag_tolerance: 20}" "pacing: {mode: $pacing}" "duration_s: 3" \
   "safety: {joint_stale_ticks: 20, state_stale_ticks: 20, max_stamp_gap_periods: 20}" \
   "stop: {hold_ticks: 100}" "progress_period_s: 0" > "$tmp/dies.yaml"
 "$sim" --scenario "$config/scenarios/standing.yaml" --bridge "$url" --quiet >"$tmp/dies.bridge.log" 2>&1 &
@@ -118,4 +135,4 @@ cat "$tmp/dies.robot.log"
 grep -qE "FAILED: safety filter tripped: first event (link_errors|joint_stale|state_stale)" "$tmp/dies.robot.log" ||
   { echo "FAIL: the runner did not name the link"; exit 1; }
 grep -q "servo_off" "$tmp/dies.robot.log" && { echo "FAIL: servos switched off for a dead link"; exit 1; }
-echo "ok: $mode on gravel over $url in two processes; SIGINT stops in damped hold; a dead bridge is held"
+echo "ok: $mode on gravel over $url in two processes ($pacing, $tolerances tolerances); SIGINT stops in damped hold; a dead bridge is held"

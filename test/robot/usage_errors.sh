@@ -74,5 +74,22 @@ expect 2 "$tmp/top_key.yaml:3: durations: unknown key" -- --config "$tmp/top_key
 expect 2 "$tmp/no_scenario.yaml:1: scenario: expected an existing scenario YAML" -- --config "$tmp/no_scenario.yaml"
 expect 2 "$tmp/broken_scenario.yaml:3: duration_s: expected a number" -- --config "$tmp/bad_scenario.yaml"
 
+# pacing: the mode's values, state_triggered only over LCM, the deadline's range and mode.
+lcm_hal='hal: {kind: lcm, url: "tcpq://127.0.0.1:7700"}'
+cfg pacing_mujoco "scenario: $scenario" "$ok_hal" 'pacing:' '  mode: state_triggered' >/dev/null
+cfg pacing_mode "scenario: $scenario" "$lcm_hal" 'pacing:' '  mode: triggered' >/dev/null
+cfg pacing_scalar "scenario: $scenario" "$lcm_hal" 'pacing: state_triggered' >/dev/null
+cfg pacing_deadline "scenario: $scenario" "$lcm_hal" 'pacing:' '  mode: state_triggered' '  state_deadline_periods: 1' >/dev/null
+cfg pacing_deadline_type "scenario: $scenario" "$lcm_hal" 'pacing: {mode: state_triggered, state_deadline_periods: soon}' >/dev/null
+cfg pacing_free_deadline "scenario: $scenario" "$lcm_hal" 'pacing:' '  state_deadline_periods: 2' >/dev/null
+cfg pacing_key "scenario: $scenario" "$lcm_hal" 'pacing:' '  mode: state_triggered' '  deadline_s: 0.01' >/dev/null
+expect 2 "$tmp/pacing_mujoco.yaml:4: pacing.mode: expected free_running with hal.kind mujoco \(state_triggered needs hal.kind lcm" -- --config "$tmp/pacing_mujoco.yaml"
+expect 2 "$tmp/pacing_mode.yaml:4: pacing.mode: expected one of free_running, state_triggered, got \"triggered\"" -- --config "$tmp/pacing_mode.yaml"
+expect 2 "$tmp/pacing_scalar.yaml:3: pacing: expected a mapping" -- --config "$tmp/pacing_scalar.yaml"
+expect 2 "$tmp/pacing_deadline.yaml:5: pacing.state_deadline_periods: expected a number in \[1.1, 100\], got \"1\"" -- --config "$tmp/pacing_deadline.yaml"
+expect 2 "$tmp/pacing_deadline_type.yaml:3: pacing.state_deadline_periods: expected a number" -- --config "$tmp/pacing_deadline_type.yaml"
+expect 2 "$tmp/pacing_free_deadline.yaml:4: pacing.state_deadline_periods: expected mode: state_triggered beside it" -- --config "$tmp/pacing_free_deadline.yaml"
+expect 2 "$tmp/pacing_key.yaml:5: pacing.deadline_s: unknown key \(expected one of: mode, state_deadline_periods\)" -- --config "$tmp/pacing_key.yaml"
+
 [[ -e MUJOCO_LOG.TXT ]] && { echo "FAIL: MUJOCO_LOG.TXT written"; failures=$((failures + 1)); }
 [[ $failures -eq 0 ]] || exit 1

@@ -43,6 +43,24 @@ __attribute__((noinline)) void prefaultStack(std::size_t bytes) {
   stack[bytes - 1] = 0;
 }
 
+/// Stores sample `index` in its ring (the last ring.size() samples) and keeps the maximum
+/// and the tick it came from. No allocation.
+void record(std::vector<int64_t>& ring, int64_t index, int64_t value, int64_t tick, int64_t& max, int64_t& max_tick) {
+  ring[static_cast<std::size_t>(index) % ring.size()] = value;
+  if (value > max || max_tick < 0) {
+    max = value;
+    max_tick = tick;
+  }
+}
+
+/// The median of the first n samples of a ring [us] (a copy is sorted: not in the loop).
+double medianUs(std::vector<int64_t> v, std::size_t n) {
+  if (n == 0) return 0.0;
+  v.resize(n);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
+  return 1e-3 * static_cast<double>(v[n / 2]);
+}
+
 volatile std::sig_atomic_t g_stop_signal = 0;
 
 // Async-signal-safe: one store to a sig_atomic_t, nothing else.
@@ -222,22 +240,13 @@ int64_t Pacer::waitForRelease() {
   clock_->sleepUntilNs(release_ns_);
   wake_ns_ = clock_->nowNs();
   const int64_t lateness = std::max<int64_t>(0, wake_ns_ - release_ns_);
-  lateness_ns_[static_cast<std::size_t>(ticks_) % lateness_ns_.size()] = lateness;
-  if (lateness > lateness_max_ns_ || lateness_max_tick_ < 0) {
-    lateness_max_ns_ = lateness;
-    lateness_max_tick_ = ticks_;
-  }
+  record(lateness_ns_, ticks_, lateness, ticks_, lateness_max_ns_, lateness_max_tick_);
   return release_ns_;
 }
 
 void Pacer::tickDone() {
   const int64_t end_ns = clock_->nowNs();
-  const int64_t work = std::max<int64_t>(0, end_ns - wake_ns_);
-  work_ns_[static_cast<std::size_t>(ticks_) % work_ns_.size()] = work;
-  if (work > work_max_ns_ || work_max_tick_ < 0) {
-    work_max_ns_ = work;
-    work_max_tick_ = ticks_;
-  }
+  record(work_ns_, ticks_, std::max<int64_t>(0, end_ns - wake_ns_), ticks_, work_max_ns_, work_max_tick_);
   ++ticks_;
 
   int64_t next = release_ns_ + period_ns_;  // this tick's deadline, the next release
@@ -262,14 +271,79 @@ PacerStats Pacer::stats() const {
   s.work_max_tick = work_max_tick_;
   s.lateness_max_tick = lateness_max_tick_;
   const std::size_t n = std::min<std::size_t>(static_cast<std::size_t>(ticks_), work_ns_.size());
-  if (n == 0) return s;
-  auto median_us = [n](std::vector<int64_t> v) {
-    v.resize(n);
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
-    return 1e-3 * static_cast<double>(v[n / 2]);
-  };
-  s.work_median_us = median_us(work_ns_);
-  s.lateness_median_us = median_us(lateness_ns_);
+  s.work_median_us = medianUs(work_ns_, n);
+  s.lateness_median_us = medianUs(lateness_ns_, n);
+  return s;
+}
+
+// ---- triggered by the robot's states -----------------------------------------------------
+
+StateTrigger::StateTrigger(StateSource& source, int64_t period_ns, int64_t deadline_ns, std::size_t capacity,
+                           PacerClock* clock)
+    : source_(source),
+      clock_(clock ? clock : &own_clock_),
+      period_ns_(period_ns),
+      first_deadline_ns_(deadline_ns),
+      work_ns_(std::max<std::size_t>(capacity, 1), 0),
+      interval_ns_(std::max<std::size_t>(capacity, 1), 0) {
+  if (period_ns <= 0) throw std::invalid_argument("StateTrigger: the period must be positive");
+  if (deadline_ns < period_ns) throw std::invalid_argument("StateTrigger: the deadline must be at least a period");
+}
+
+void StateTrigger::start() {
+  last_state_ns_ = clock_->nowNs();
+  wake_ns_ = last_state_ns_;
+  deadline_ns_ = last_state_ns_ + first_deadline_ns_;
+  ticks_ = states_ = intervals_ = missed_ = miss_run_ = longest_miss_run_ = overruns_ = 0;
+  work_max_ns_ = interval_max_ns_ = 0;
+  work_max_tick_ = interval_max_tick_ = -1;
+}
+
+Trigger StateTrigger::waitForTrigger() {
+  const StateSource::Wait w = source_.waitForState(deadline_ns_ - clock_->nowNs());
+  wake_ns_ = clock_->nowNs();
+  if (w == StateSource::Wait::Error) return Trigger::Error;
+  if (w == StateSource::Wait::Arrived) {
+    // The first tick's state came with activation: no interval before it.
+    if (ticks_ > 0) {
+      record(interval_ns_, intervals_, wake_ns_ - last_state_ns_, ticks_, interval_max_ns_, interval_max_tick_);
+      ++intervals_;
+    }
+    last_state_ns_ = wake_ns_;
+    deadline_ns_ = wake_ns_ + first_deadline_ns_;
+    ++states_;
+    miss_run_ = 0;
+    return Trigger::State;
+  }
+  ++missed_;
+  longest_miss_run_ = std::max(longest_miss_run_, ++miss_run_);
+  deadline_ns_ += period_ns_;
+  if (deadline_ns_ <= wake_ns_) deadline_ns_ = wake_ns_ + period_ns_;
+  return Trigger::Missed;
+}
+
+void StateTrigger::tickDone() {
+  const int64_t end_ns = clock_->nowNs();
+  const int64_t work = std::max<int64_t>(0, end_ns - wake_ns_);
+  record(work_ns_, ticks_, work, ticks_, work_max_ns_, work_max_tick_);
+  if (work > period_ns_) ++overruns_;
+  ++ticks_;
+}
+
+TriggerStats StateTrigger::stats() const {
+  TriggerStats s;
+  s.ticks = ticks_;
+  s.states = states_;
+  s.missed_states = missed_;
+  s.longest_miss_run = longest_miss_run_;
+  s.overruns = overruns_;
+  s.work_max_us = workMaxUs();
+  s.work_max_tick = work_max_tick_;
+  s.interval_max_us = intervalMaxUs();
+  s.interval_max_tick = interval_max_tick_;
+  s.work_median_us = medianUs(work_ns_, std::min<std::size_t>(static_cast<std::size_t>(ticks_), work_ns_.size()));
+  s.interval_median_us =
+      medianUs(interval_ns_, std::min<std::size_t>(static_cast<std::size_t>(intervals_), interval_ns_.size()));
   return s;
 }
 

@@ -149,4 +149,108 @@ class Pacer {
   std::vector<int64_t> lateness_ns_;
 };
 
+// ---- triggered by the robot's states -----------------------------------------------------
+
+/// What a state-triggered loop waits on: in softwalk-robot the LCM HAL (LcmHal::waitForState),
+/// in tests a fake.
+class StateSource {
+ public:
+  enum class Wait { Arrived, Timeout, Error };
+  virtual ~StateSource() = default;
+  /// Blocks until a new state is there (Arrived) or timeout_ns has passed (Timeout;
+  /// timeout_ns <= 0: look, do not wait). Error: the source cannot be waited on.
+  virtual Wait waitForState(int64_t timeout_ns) = 0;
+};
+
+/// Why a state-triggered tick runs.
+enum class Trigger {
+  State,   ///< a new state arrived
+  Missed,  ///< the deadline passed without one: the tick runs on the last state
+  Error,   ///< the source failed
+};
+
+/// Timing of a state-triggered run, as PacerStats: medians over the last `capacity` ticks,
+/// maxima and counts over the whole run.
+struct TriggerStats {
+  int64_t ticks = 0;          ///< ticks completed (tickDone() calls)
+  int64_t states = 0;         ///< ticks on a new state
+  int64_t missed_states = 0;  ///< ticks on a deadline without a new state
+  int64_t longest_miss_run = 0;  ///< most missed states in a row
+  int64_t overruns = 0;       ///< ticks whose work took longer than a period
+  double work_median_us = 0.0;  ///< trigger (state or deadline) to tickDone()
+  double work_max_us = 0.0;
+  int64_t work_max_tick = -1;
+  /// From one state's arrival to the next (the robot's period plus its and the link's
+  /// jitter, and this process's own stalls).
+  double interval_median_us = 0.0;
+  double interval_max_us = 0.0;
+  int64_t interval_max_tick = -1;  ///< the tick of the state that ended the longest interval
+};
+
+/// Runs the loop on the robot's clock instead of its own: each tick is released by the
+/// arrival of a new state, so the loop cannot drift in phase against the robot's period (two
+/// free-running loops at the same nominal rate do, and then a read now and then finds no new
+/// state, or two).
+///
+///   a state arrives      -> Trigger::State, at once
+///   none by the deadline -> Trigger::Missed: the tick runs on the last state, so that the
+///                           HAL's and the safety filter's staleness checks count it
+///
+/// The first deadline is `deadline_ns` after the last state's arrival (more than a period:
+/// the robot's jitter); after a miss the next is one period later, so that a silence of N
+/// periods is about N missed ticks, as with a clock of the loop's own. Never in a burst: a
+/// deadline already past when a miss is served moves to a period from then. A backlog of
+/// states (this process was descheduled) is served one state per tick, in order.
+///
+/// waitForTrigger() and tickDone() allocate nothing.
+class StateTrigger {
+ public:
+  /// `source` and `clock` must outlive the trigger (clock null: a MonotonicClock of its own).
+  /// period_ns > 0, deadline_ns >= period_ns, capacity >= 1.
+  StateTrigger(StateSource& source, int64_t period_ns, int64_t deadline_ns, std::size_t capacity,
+               PacerClock* clock = nullptr);
+
+  /// The last state counts as arrived now (the activation state, still to be read).
+  void start();
+  /// Blocks until the next tick is due; says why.
+  Trigger waitForTrigger();
+  /// Marks the end of the tick's work.
+  void tickDone();
+
+  int64_t periodNs() const { return period_ns_; }
+  int64_t deadlineNs() const { return deadline_ns_; }  ///< the current absolute deadline
+  int64_t ticks() const { return ticks_; }
+  int64_t states() const { return states_; }
+  int64_t missedStates() const { return missed_; }
+  int64_t longestMissRun() const { return longest_miss_run_; }
+  int64_t overruns() const { return overruns_; }
+  double workMaxUs() const { return 1e-3 * static_cast<double>(work_max_ns_); }
+  double intervalMaxUs() const { return 1e-3 * static_cast<double>(interval_max_ns_); }
+  /// Sorts copies of the buffers: call it at the end of a run, not in the loop.
+  TriggerStats stats() const;
+
+ private:
+  MonotonicClock own_clock_;
+  StateSource& source_;
+  PacerClock* clock_;
+  int64_t period_ns_;
+  int64_t first_deadline_ns_;  ///< after a state
+  int64_t deadline_ns_ = 0;
+  int64_t last_state_ns_ = 0;
+  int64_t wake_ns_ = 0;
+  int64_t ticks_ = 0;
+  int64_t states_ = 0;
+  int64_t intervals_ = 0;  ///< entries in interval_ns_
+  int64_t missed_ = 0;
+  int64_t miss_run_ = 0;
+  int64_t longest_miss_run_ = 0;
+  int64_t overruns_ = 0;
+  int64_t work_max_ns_ = 0;
+  int64_t interval_max_ns_ = 0;
+  int64_t work_max_tick_ = -1;
+  int64_t interval_max_tick_ = -1;
+  std::vector<int64_t> work_ns_;
+  std::vector<int64_t> interval_ns_;
+};
+
 }  // namespace softwalk::robot

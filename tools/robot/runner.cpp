@@ -4,6 +4,7 @@
 #include "runner.hpp"
 
 #include "hal_factory.hpp"
+#include "lcm_state_source.hpp"
 #include "realtime.hpp"
 #include "runner_config.hpp"
 
@@ -118,6 +119,32 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
       max_ticks > 0 ? std::min(kMaxStatsTicks, static_cast<std::size_t>(max_ticks + rc.hold_ticks))
                     : kMaxStatsTicks;
   Pacer pacer(period_ns, stats_ticks);
+  // pacing.mode state_triggered: the bridge's states release the ticks (the config allows it
+  // only with hal.kind lcm, whose backend is the LcmHal itself).
+  std::unique_ptr<LcmStateSource> state_source;
+  std::unique_ptr<StateTrigger> trigger;
+  if (rc.pacing.mode == PacingMode::StateTriggered) {
+    auto* lcm_hal = dynamic_cast<hal::LcmHal*>(&backend->hal());
+    if (lcm_hal == nullptr)
+      return fail(rc.path + ": pacing.mode: state_triggered needs the LCM HAL, not " + backend->hal().name(),
+                  kExitUsage);
+    state_source = std::make_unique<LcmStateSource>(*lcm_hal);
+    const auto deadline_ns = static_cast<int64_t>(std::llround(rc.pacing.state_deadline_periods * dt * 1e9));
+    trigger = std::make_unique<StateTrigger>(*state_source, period_ns, deadline_ns, stats_ticks);
+  }
+  // Either the pacer's next release or the trigger's next state (or deadline); false: the
+  // trigger's source failed. No allocation.
+  auto waitForTick = [&pacer, &trigger]() {
+    if (trigger) return trigger->waitForTrigger() != Trigger::Error;
+    pacer.waitForRelease();
+    return true;
+  };
+  auto tickDone = [&pacer, &trigger]() {
+    if (trigger)
+      trigger->tickDone();
+    else
+      pacer.tickDone();
+  };
   softwalk::hal::SimGroundTruth truth;
   std::array<char, 256> failure{};  // the first failure, formatted without allocation
 
@@ -170,8 +197,14 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
     if (!realtimeStep(r, "cpu", rc, exit_code)) return exit_code;
     if (r) rt_done += ", pinned to CPU " + std::to_string(rc.realtime.cpu);
   }
-  std::fprintf(stderr, "softwalk-robot: %s on %s at %.0f Hz, %s; real time: %s\n", scenario.name.c_str(),
-               backend->hal().name(), 1.0 / dt,
+  std::array<char, 96> pacing_text{};
+  if (trigger)
+    std::snprintf(pacing_text.data(), pacing_text.size(), "triggered by the robot's states (deadline %.2f ms)",
+                  rc.pacing.state_deadline_periods * dt * 1e3);
+  else
+    std::snprintf(pacing_text.data(), pacing_text.size(), "free-running");
+  std::fprintf(stderr, "softwalk-robot: %s on %s at %.0f Hz, %s, %s; real time: %s\n", scenario.name.c_str(),
+               backend->hal().name(), 1.0 / dt, pacing_text.data(),
                max_ticks > 0 ? (std::to_string(max_ticks) + " ticks").c_str() : "until SIGINT or SIGTERM",
                rt_done.empty() ? "none" : rt_done.c_str() + 2);
 
@@ -186,7 +219,10 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
   StopReason reason = StopReason::Duration;
   hal::SafeLevel reported_level = hal::SafeLevel::Normal;
   long long k = 0;
-  pacer.start();
+  if (trigger)
+    trigger->start();
+  else
+    pacer.start();
   for (;;) {
     if (stopSignal() != 0) {
       reason = StopReason::Signal;
@@ -196,15 +232,19 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
       reason = StopReason::Duration;
       break;
     }
-    pacer.waitForRelease();
+    if (!waitForTick()) {
+      std::snprintf(failure.data(), failure.size(), "HAL wait for state: %s", robot_hal.lastError());
+      reason = StopReason::HalError;
+      break;
+    }
     const softwalk::run::TickResult t = loop.tick();
     if (t.read == HalStatus::Deactivate) {  // the backend asks to stop: not a failure
-      pacer.tickDone();
+      tickDone();
       reason = StopReason::BackendDeactivate;
       break;
     }
     if (t.read != HalStatus::Ok) {
-      pacer.tickDone();
+      tickDone();
       std::snprintf(failure.data(), failure.size(), "HAL read: %s", robot_hal.lastError());
       reason = StopReason::HalError;
       break;
@@ -218,7 +258,7 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
       if (log_pub.running())
         log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, t.update_us);
     }
-    pacer.tickDone();
+    tickDone();
     ++k;
     if (w == HalStatus::Error) {
       std::snprintf(failure.data(), failure.size(), "HAL write: %s", robot_hal.lastError());
@@ -237,7 +277,15 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
                    "softwalk-robot: tick %lld: safety filter -> %s (%s, joint %d, value %g, limit %g)\n", k,
                    hal::toString(reported_level), hal::toString(e.kind), e.joint, e.value, e.limit);
     }
-    if (progress_every > 0 && k % progress_every == 0) {
+    if (progress_every > 0 && k % progress_every == 0 && trigger) {
+      std::fprintf(stderr,
+                   "softwalk-robot: tick %lld  t = %.1f s  state %s  safe state %s  states %lld  missed %lld "
+                   "(longest run %lld)  overruns %lld  max work %.0f us  max state interval %.0f us\n",
+                   k, static_cast<double>(k) * dt, softwalk::toString(controller.state()),
+                   hal::toString(filter->level()), static_cast<long long>(trigger->states()),
+                   static_cast<long long>(trigger->missedStates()), static_cast<long long>(trigger->longestMissRun()),
+                   static_cast<long long>(trigger->overruns()), trigger->workMaxUs(), trigger->intervalMaxUs());
+    } else if (progress_every > 0 && k % progress_every == 0) {
       std::fprintf(stderr,
                    "softwalk-robot: tick %lld  t = %.1f s  state %s  safe state %s  overruns %lld  "
                    "missed %lld  max work %.0f us  max lateness %.0f us\n",
@@ -258,7 +306,8 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
   }
   int held = 0;
   for (; held < rc.hold_ticks; ++held) {
-    pacer.waitForRelease();
+    // A failed wait still lets the hold go out: the command matters more than the timing.
+    (void)waitForTick();
     // The safe command goes out every hold tick whatever read() said: the filter's write()
     // needs no good read, and a backend that failed once may still take the hold.
     const softwalk::run::TickResult t = loop.holdTick();
@@ -272,7 +321,7 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
       if (log_pub.running())
         log_pub.push(tel.tick, state.stamp_ns, state, command, applied, tel, controller.estimate(), truth, 0.0);
     }
-    pacer.tickDone();
+    tickDone();
     if (r == HalStatus::Error) {
       if (failure[0] == '\0') {
         std::snprintf(failure.data(), failure.size(), "HAL error while holding: %s", robot_hal.lastError());
@@ -297,6 +346,7 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
 
   // ---- report ---------------------------------------------------------------------------
   const PacerStats ps = pacer.stats();
+  const TriggerStats ts = trigger ? trigger->stats() : TriggerStats{};
   const hal::SafetyStatus& status = filter->status();
   const auto requested = status.event_counts[static_cast<std::size_t>(hal::SafetyEventKind::Requested)];
   const bool tripped = status.event_count > requested;
@@ -326,16 +376,29 @@ int runRobot(const RunnerConfig& rc, const std::string& config_path) {
                     : reason == StopReason::Duration          ? "duration_s"
                     : reason == StopReason::BackendDeactivate ? "the backend"
                                                               : "a HAL error";
+  // The timing part of the final line: the pacer's or the trigger's.
+  std::array<char, 320> timing{};
+  if (trigger) {
+    std::snprintf(timing.data(), timing.size(),
+                  "states %lld, missed states %lld (longest run %lld), overruns %lld, tick work median %.0f us max "
+                  "%.0f us (tick %lld), state interval median %.0f us max %.0f us (tick %lld)",
+                  static_cast<long long>(ts.states), static_cast<long long>(ts.missed_states),
+                  static_cast<long long>(ts.longest_miss_run), static_cast<long long>(ts.overruns), ts.work_median_us,
+                  ts.work_max_us, static_cast<long long>(ts.work_max_tick), ts.interval_median_us, ts.interval_max_us,
+                  static_cast<long long>(ts.interval_max_tick));
+  } else {
+    std::snprintf(timing.data(), timing.size(),
+                  "overruns %lld, missed periods %lld, tick work median %.0f us max %.0f us (tick %lld), lateness "
+                  "median %.0f us max %.0f us (tick %lld)",
+                  static_cast<long long>(ps.overruns), static_cast<long long>(ps.missed_periods), ps.work_median_us,
+                  ps.work_max_us, static_cast<long long>(ps.work_max_tick), ps.lateness_median_us, ps.lateness_max_us,
+                  static_cast<long long>(ps.lateness_max_tick));
+  }
   std::fprintf(stderr,
-               "softwalk-robot: stopped by %s after %lld ticks (%d held): overruns %lld, missed periods "
-               "%lld, tick work median %.0f us max %.0f us (tick %lld), lateness median %.0f us max %.0f us "
-               "(tick %lld), safe state %s (applied %s), safety events %lld, controller %s, steps "
-               "completed %d%s\n",
-               why, static_cast<long long>(ps.ticks), held, static_cast<long long>(ps.overruns),
-               static_cast<long long>(ps.missed_periods), ps.work_median_us, ps.work_max_us,
-               static_cast<long long>(ps.work_max_tick), ps.lateness_median_us, ps.lateness_max_us,
-               static_cast<long long>(ps.lateness_max_tick), hal::toString(filter->level()),
-               hal::toString(applied.mode),
+               "softwalk-robot: stopped by %s after %lld ticks (%d held): %s, safe state %s (applied %s), safety "
+               "events %lld, controller %s, steps completed %d%s\n",
+               why, static_cast<long long>(trigger ? ts.ticks : ps.ticks), held, timing.data(),
+               hal::toString(filter->level()), hal::toString(applied.mode),
                static_cast<long long>(status.event_count), softwalk::toString(controller.state()),
                controller.telemetry().steps_completed, controller.telemetry().walk_finished ? " (walk finished)" : "");
   if (deactivate_error[0] != '\0') {

@@ -13,6 +13,14 @@ const char* toString(HalKind kind) {
   return "unknown";
 }
 
+const char* toString(PacingMode mode) {
+  switch (mode) {
+    case PacingMode::FreeRunning: return "free_running";
+    case PacingMode::StateTriggered: return "state_triggered";
+  }
+  return "unknown";
+}
+
 RunnerConfig loadRunnerConfig(const std::string& path) {
   auto root = config::YamlReader::loadFile(path);
   RunnerConfig c;
@@ -33,6 +41,25 @@ RunnerConfig loadRunnerConfig(const std::string& path) {
   const std::string kind = hal.getChoice("kind", {"mujoco", "lcm", "can"}, "");
   c.hal.kind = kind == "lcm" ? HalKind::Lcm : kind == "can" ? HalKind::Can : HalKind::Mujoco;
   c.hal.options = hal;  // the backend reads the rest and calls finish()
+
+  auto pacing = root.optionalChild("pacing");
+  const std::string mode = pacing.getChoice("mode", {"free_running", "state_triggered"}, "free_running");
+  c.pacing.mode = mode == "state_triggered" ? PacingMode::StateTriggered : PacingMode::FreeRunning;
+  if (c.pacing.mode == PacingMode::StateTriggered && c.hal.kind != HalKind::Lcm) {
+    // Only the LCM HAL has a robot on its own clock whose states can release the tick: the
+    // simulator in this process steps on write(), the CAN HAL answers the runner's polls.
+    pacing.fail("mode", std::string("free_running with hal.kind ") + toString(c.hal.kind) +
+                            " (state_triggered needs hal.kind lcm: a bridge whose states release the tick)",
+                "\"state_triggered\"");
+  }
+  if (c.pacing.mode == PacingMode::FreeRunning && pacing.has("state_deadline_periods")) {
+    pacing.fail("state_deadline_periods", "mode: state_triggered beside it (the deadline is for the next state)",
+                "mode " + mode);
+  }
+  // More than a period, or every state with a little jitter would be a miss; at most 100
+  // periods (0.5 s at 200 Hz), beyond which a silence is better found by the stale checks.
+  c.pacing.state_deadline_periods = pacing.getDouble("state_deadline_periods", 1.5, 1.1, 100.0);
+  pacing.finish();
 
   auto rt = root.optionalChild("realtime");
   c.realtime.lock_memory = rt.getBool("lock_memory", false);

@@ -49,10 +49,25 @@ struct TelemetryConfig {
   std::string log;      ///< an LCM log file written by its own thread; empty: none
 };
 
+/// The `pacing:` mapping: what releases a tick.
+enum class PacingMode {
+  FreeRunning,     ///< the runner's own clock, every control period (absolute release times)
+  StateTriggered,  ///< the arrival of the robot's next state (hal.kind lcm)
+};
+const char* toString(PacingMode mode);
+
+struct PacingConfig {
+  PacingMode mode = PacingMode::FreeRunning;
+  /// StateTriggered: after a state, how long to wait for the next before the tick runs on
+  /// the last one (a missed state) [control periods]; after a miss, one period more each.
+  double state_deadline_periods = 1.5;
+};
+
 struct RunnerConfig {
   std::string path;           ///< the file it was loaded from
   sim::SimScenario scenario;  ///< robot, controller, walk, timing and world (scenario: key)
   HalConfig hal;
+  PacingConfig pacing;
   RealtimeConfig realtime;
   SafetyConfig safety;
   TelemetryConfig telemetry;

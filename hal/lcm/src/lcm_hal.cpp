@@ -4,10 +4,13 @@
 
 #include <lcm/lcm-cpp.hpp>
 #include <lcm/lcm.h>
+#include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <utility>
 
 namespace softwalk::hal {
@@ -133,7 +136,7 @@ HalStatus LcmHal::configure() {
   const int64_t last_command_sequence = counters_.last_command_sequence;
   counters_ = LcmHalCounters{};
   counters_.last_command_sequence = last_command_sequence;
-  have_state_ = fresh_ = latest_late_ = false;
+  have_state_ = fresh_ = latest_late_ = waited_ = false;
   reads_without_state_ = 0;
 
   if (subscription_ == nullptr) {
@@ -353,6 +356,35 @@ void LcmHal::fillState(RobotState& state, bool stale) const {
   imu.valid = !stale && m.imu_valid != 0;
 }
 
+LcmHal::StateWait LcmHal::waitForState(int64_t timeout_ns) {
+  if (lifecycle_ != LifecycleState::Inactive && lifecycle_ != LifecycleState::Active) {
+    error_.set("waitForState: call configure() first");
+    return StateWait::Error;
+  }
+  const int64_t deadline_ns = monotonic_.nowNs() + std::max<int64_t>(timeout_ns, 0);
+  lcm_t* lcm = lcm_->getUnderlyingLCM();
+  for (;;) {
+    if (fresh_) {
+      waited_ = true;
+      return StateWait::Arrived;
+    }
+    // One message at a time: the wait ends at the first accepted state, the rest stay queued
+    // for the next waits.
+    bool limit_hit = false;
+    if (lcm_wire::pump(lcm, 1, limit_hit, tuned_fd_, tuned_tcp_) > 0) continue;
+    const int64_t left_ns = deadline_ns - monotonic_.nowNs();
+    if (left_ns <= 0) return StateWait::Timeout;
+    const int fd = lcm_get_fileno(lcm);
+    timespec ts{static_cast<time_t>(left_ns / 1000000000), static_cast<long>(left_ns % 1000000000)};
+    if (fd < 0) {
+      ::nanosleep(&ts, nullptr);
+      continue;
+    }
+    pollfd p{fd, POLLIN, 0};
+    ::ppoll(&p, 1, &ts, nullptr);  // EINTR (a stop signal): the loop looks again
+  }
+}
+
 // ---- read / write ------------------------------------------------------------------------
 
 HalStatus LcmHal::read(RobotState& state) {
@@ -364,9 +396,15 @@ HalStatus LcmHal::read(RobotState& state) {
       state.force_torque.size() != static_cast<size_t>(n_ft_))
     return fail("read: RobotState not sized with resize(num_joints, num_ft_sensors)");
 
-  bool limit_hit = false;
-  lcm_wire::pump(lcm_->getUnderlyingLCM(), options_.max_messages_per_read, limit_hit, tuned_fd_, tuned_tcp_);
-  if (limit_hit) ++counters_.read_limit_hits;
+  // The state waitForState() stopped at is this read's: pumping on would replace it by a
+  // later one, and a triggered loop would skip a state of its backlog.
+  const bool waited = waited_;
+  waited_ = false;
+  if (!(waited && fresh_)) {
+    bool limit_hit = false;
+    lcm_wire::pump(lcm_->getUnderlyingLCM(), options_.max_messages_per_read, limit_hit, tuned_fd_, tuned_tcp_);
+    if (limit_hit) ++counters_.read_limit_hits;
+  }
   // While Inactive the bridge steps nothing and sends states only on request: poll, so that
   // the next read has a fresh one.
   if (lifecycle_ == LifecycleState::Inactive)

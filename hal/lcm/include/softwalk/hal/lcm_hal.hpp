@@ -29,6 +29,9 @@
 // no longer Active; Deactivate when the backend asks to stop. write() returns as `applied` the command as sent: the bridge's limits are known
 // only when its state comes back (bridgeApplied(), one round trip later).
 //
+// Triggered by the bridge: waitForState() blocks until the next state (with a timeout), and
+// the read() after it returns that state and no later one (see there).
+//
 // Real time: read() and write() do not block (the LCM fd is polled with a zero timeout, at
 // most max_messages_per_read messages per read), allocate nothing after configure() (the
 // messages are decoded into members sized at configure(); the transport may allocate, memq
@@ -175,6 +178,24 @@ class LcmHal final : public RobotHal {
   LifecycleState bridgeLifecycle() const;
   bool bridgeWatchdogHold() const { return latest_.watchdog_hold != 0; }
   int32_t bridgeRejectedCommands() const { return latest_.rejected_commands; }
+  /// What waitForState() found.
+  enum class StateWait {
+    Arrived,  ///< a new accepted state is waiting for the next read()
+    Timeout,  ///< none within the timeout
+    Error,    ///< not configured (lastError())
+  };
+  /// For a loop triggered by the bridge's states rather than by a clock of its own
+  /// (softwalk-robot's `pacing.mode: state_triggered`): blocks on the LCM fd until a new
+  /// state is accepted or `timeout_ns` has passed (CLOCK_MONOTONIC; <= 0: look, do not
+  /// wait). Pending messages are dispatched one at a time and the wait stops at the first
+  /// accepted state, and the read() after it dispatches nothing more (a read() without a
+  /// wait before it takes the newest of what is pending, as always): a backlog (a loop
+  /// that was descheduled) gives one state per read, in order, none skipped. Refused
+  /// messages are counted as in read() and do not end the wait. Returns Arrived at once
+  /// when a state is already waiting (the activation state). Blocks, so not inside a tick;
+  /// allocates nothing and throws nothing. While the fd is closed (tcpq reconnecting: the
+  /// next publish reconnects) it sleeps the timeout.
+  StateWait waitForState(int64_t timeout_ns);
   /// The LCM fd, for a loop that sleeps until a state arrives (-1 before configure()).
   int fileno() const;
   const std::string& commandChannel() const { return command_channel_; }
@@ -221,6 +242,7 @@ class LcmHal final : public RobotHal {
   bool have_state_ = false;  ///< a state was accepted since configure()
   bool fresh_ = false;       ///< a state was accepted since the last read()
   bool latest_late_ = false;
+  bool waited_ = false;      ///< waitForState() returned the fresh state: read() takes it as is
   int reads_without_state_ = 0;
   LcmHalCounters counters_;
 };
