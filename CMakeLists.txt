@@ -23,6 +23,15 @@ if(SOFTWALK_SANITIZE)
   add_compile_options(-fsanitize=${SOFTWALK_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${SOFTWALK_SANITIZE})
 endif()
+# libFuzzer builds (tools/fuzz/build.sh): every target of ours gets libFuzzer's coverage
+# instrumentation and tools/fuzz builds the fuzzers. Clang only; use with SOFTWALK_SANITIZE.
+option(SOFTWALK_FUZZ "Build the libFuzzer targets of tools/fuzz (Clang)" OFF)
+if(SOFTWALK_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SOFTWALK_FUZZ needs Clang (CXX=clang++-14), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Warnings for our own targets only (third-party headers are included as SYSTEM).
 add_library(softwalk_warnings INTERFACE)

@@ -20,3 +20,4 @@ endforeach()
 
 add_subdirectory(robot)
 add_subdirectory(robot_setup)
+add_subdirectory(fuzz)

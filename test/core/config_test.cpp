@@ -282,6 +282,16 @@ TEST_F(ConfigFiles, UnknownKeyIsRejected) {
   EXPECT_TRUE(contains(msg, "control_period_s")) << msg;  // says what was expected
 }
 
+// Found by fuzz_config: a key holding a NUL or a newline was quoted as it was, and the
+// one-line message became two lines (or was cut at the NUL where it was printed).
+TEST_F(ConfigFiles, ControlCharactersQuotedFromTheFileAreEscaped) {
+  const std::string path = scenario(std::string("duration_s: 1\ntiming:\n  \"ki\\0nd\\nx\": 1\n"));
+  const std::string msg = errorOf(path);
+  EXPECT_TRUE(contains(msg, "timing.ki\\x00nd\\x0ax: unknown key")) << msg;
+  for (const char c : msg) EXPECT_GE(static_cast<unsigned char>(c), 0x20u) << msg;
+  EXPECT_EQ(std::string(ConfigError("a\tb\x7f").what()), "a\\x09b\\x7f");
+}
+
 TEST_F(ConfigFiles, WrongTypeIsRejected) {
   const std::string msg = errorOf(scenario("duration_s: ten\n"));
   EXPECT_TRUE(contains(msg, "duration_s: expected a number")) << msg;

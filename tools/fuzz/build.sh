@@ -1,33 +1,30 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer target over softwalk's telemetry decoding (fuzz_telemetry_log.cpp)
-# with clang-14, ASan and UBSan, outside the CMake build: it compiles sim/telemetry_log.cpp
-# directly against the lcm-gen'd headers of an existing build directory.
+# Builds softwalk's libFuzzer targets (tools/fuzz/CMakeLists.txt) with clang-14, ASan and
+# UBSan, in their own build directory: every library of ours carries libFuzzer's coverage
+# instrumentation there, so that build is for fuzzing only.
 #
-#   tools/fuzz/build.sh [BUILD_DIR] [OUT_DIR]
-#     BUILD_DIR  a configured softwalk build with the types generated (default build/;
-#                cmake --build BUILD_DIR --target softwalk_lcmtypes_gen)
-#     OUT_DIR    where the fuzzer goes (default BUILD_DIR/fuzz)
-#   tools/fuzz/run.sh runs it.
-# Needs clang-14 and libfuzzer-14-dev (apt-get install clang-14 libfuzzer-14-dev).
+#   tools/fuzz/build.sh [BUILD_DIR]      (default build-fuzz/)
+# tools/fuzz/run.sh runs them. Needs clang-14 and libfuzzer-14-dev
+# (sudo apt-get install clang-14 libfuzzer-14-dev).
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
-build=$(cd "${1:-$repo/build}" 2>/dev/null && pwd) || { echo "build.sh: no build directory '${1:-$repo/build}'" >&2; exit 2; }
-out="${2:-$build/fuzz}"
+build="${1:-$repo/build-fuzz}"
 cxx="${CXX_FUZZ:-clang++-14}"
+cc="${CC_FUZZ:-clang-14}"
+case "${1:-}" in -h|--help) sed -n 2,9p "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 
-command -v "$cxx" >/dev/null || { echo "build.sh: $cxx not found (apt-get install clang-14 libfuzzer-14-dev)" >&2; exit 2; }
-types="$build/lcmtypes/cpp"
-[[ -f "$types/softwalk_lcm/log_metadata_t.hpp" ]] ||
-  { echo "build.sh: $types has no generated types: cmake --build $build --target softwalk_lcmtypes_gen" >&2; exit 2; }
+command -v "$cxx" >/dev/null && command -v "$cc" >/dev/null ||
+  { echo "build.sh: $cxx or $cc not found (sudo apt-get install clang-14 libfuzzer-14-dev)" >&2; exit 2; }
+[[ -f /usr/lib/llvm-14/lib/clang/14.0.6/lib/linux/libclang_rt.fuzzer-x86_64.a ]] ||
+  ls /usr/lib/llvm-14/lib/clang/*/lib/linux/libclang_rt.fuzzer-*.a >/dev/null 2>&1 ||
+  { echo "build.sh: libFuzzer not found (sudo apt-get install libfuzzer-14-dev)" >&2; exit 2; }
 
-mkdir -p "$out"
-flags=(-std=c++17 -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined
-       -fno-sanitize-recover=undefined
-       -I"$repo/sim" -I"$repo/core/include" -I"$repo/hal/include" -I"$repo/hal/mujoco/include"
-       -I"$repo/sim/include" -isystem "$types" -isystem /usr/include/eigen3
-       $(pkg-config --cflags lcm))
-set -x
-"$cxx" "${flags[@]}" "$here/fuzz_telemetry_log.cpp" "$repo/sim/telemetry_log.cpp" \
-  -o "$out/fuzz_telemetry_log" $(pkg-config --libs lcm)
+cmake -S "$repo" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_COMPILER="$cc" -DCMAKE_CXX_COMPILER="$cxx" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
+  -DSOFTWALK_FUZZ=ON -DSOFTWALK_SANITIZE=address,undefined \
+  -DSOFTWALK_BUILD_TESTS=OFF -DSOFTWALK_BUILD_BENCHMARKS=OFF
+cmake --build "$build" --target fuzz_config fuzz_urdf_world fuzz_can_host fuzz_lcm_hal fuzz_telemetry_log
+echo "build.sh: fuzzers in $build/tools/fuzz/"

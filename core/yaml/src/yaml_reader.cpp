@@ -6,6 +6,27 @@
 #include <fstream>
 #include <sstream>
 
+namespace softwalk {
+
+std::string ConfigError::printable(const std::string& text) {
+  static const char* const kHex = "0123456789abcdef";
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7f) {
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 0xf];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace softwalk
+
 namespace softwalk::config {
 
 namespace {

@@ -19,9 +19,12 @@ namespace softwalk {
 
 /// A configuration error: one line, "<file>:<line>: <key.path>: expected <what>, got <what>".
 /// Executables print it and exit with code 2.
+/// Control characters in the text (a key or value quoted from the file) are written as \xNN,
+/// so that the message stays one printable line whatever the file holds.
 class ConfigError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit ConfigError(const std::string& what) : std::runtime_error(printable(what)) {}
+  static std::string printable(const std::string& text);
 };
 
 }  // namespace softwalk
