@@ -173,6 +173,13 @@ if(TARGET softwalk_hal_lcm)
     add_test(NAME lcm.sim_robot_tcpq COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm/sim_robot_tcpq.sh
       $<TARGET_FILE:softwalk-sim> $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR})
     set_tests_properties(lcm.sim_robot_tcpq PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL ON)
+    # The same with pacing.mode state_triggered: every bridge period must get a new command.
+    # With the 0.5 s tolerances here too (a shared machine's stalls must not fail CI); the
+    # walk with the default ones is measured by hand (hal/lcm/README.md).
+    add_test(NAME lcm.sim_robot_tcpq_state_triggered COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/lcm/sim_robot_tcpq.sh
+      $<TARGET_FILE:softwalk-sim> $<TARGET_FILE:softwalk-robot> ${SOFTWALK_SOURCE_CONFIG_DIR} stand state_triggered)
+    set_tests_properties(lcm.sim_robot_tcpq_state_triggered PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL ON
+      ENVIRONMENT SOFTWALK_TOLERANCES=relaxed)
   endif()
 endif()
 

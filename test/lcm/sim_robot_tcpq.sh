@@ -41,7 +41,13 @@ cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done; wait 2>/dev/n
 trap cleanup EXIT
 py=/usr/bin/python3
 
-java -cp "$jar" lcm.lcm.TCPService "$port" >"$tmp/relay.log" 2>&1 &
+# The relay stands for the network between the control PC and the robot, which on the robot
+# is the kernel's and no process's: real-time where permitted, like the two sides. At the
+# normal priority, on a machine busy with a build, it alone delayed states by 5-15 ms now
+# and then (state-triggered, standing 4 s: 5-39 missed states; real-time: 0-1).
+relay_rt=()
+chrt -f 20 true 2>/dev/null && relay_rt=(chrt -f 20)
+"${relay_rt[@]}" java -cp "$jar" lcm.lcm.TCPService "$port" >"$tmp/relay.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null && break; sleep 0.1; done
 (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null || { echo "FAIL: the relay does not listen"; cat "$tmp/relay.log"; exit 1; }

@@ -7,7 +7,9 @@
 // step that is not permitted).
 //
 // Unlike softwalk-sim, nothing here is lockstep: the loop sleeps to absolute release times
-// (Pacer) and counts the ticks that end late. With the MuJoCo backend the physics advances
+// (Pacer) and counts the ticks that end late, or, with pacing.mode state_triggered over LCM,
+// runs on the bridge's clock: each of its states releases a tick (StateTrigger), and a state
+// that misses its deadline is counted and ticked on the last state. With the MuJoCo backend the physics advances
 // one control period per write(), so a desk test behaves as the robot would if the
 // computer kept up, and the overrun count says whether it did.
 #include "runner.hpp"
@@ -28,7 +30,8 @@ int main(int argc, char** argv) {
   std::string config_path;
   CLI::App app{
       "softwalk-robot: run the softwalk controller on a robot through a HAL backend, in real time "
-      "(absolute-time pacing, optional mlockall / SCHED_FIFO / CPU affinity). SIGINT or SIGTERM: "
+      "(absolute-time pacing, or with pacing.mode state_triggered over LCM each tick released by the "
+      "bridge's state; optional mlockall / SCHED_FIFO / CPU affinity). SIGINT or SIGTERM: "
       "safe state (damped hold) for stop.hold_ticks ticks, then the servos are deactivated.\n"
       "Exit codes: 0 clean stop, 1 failure (HAL error, safety trip, failsafe, fall), 2 usage or "
       "configuration error."};
