@@ -43,11 +43,15 @@ case "$sanitize" in
     export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
     export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
     # The threaded tests are ThreadSanitizer's; everything else runs here.
-    tests=() ;;
+    tests=(); build_targets=() ;;
   thread)
     build_dir="${SOFTWALK_BUILD_DIR:-build-tsan}"; flags="thread"
     export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
-    tests=(-R 'TelemetryPublisher|TelemetryHandoff|^lcm\.|^robot\.|^cli\.lcm_hal') ;;
+    tests=(-R 'TelemetryPublisher|TelemetryHandoff|StateTrigger|^lcm\.|^robot\.|^cli\.lcm_hal')
+    # What those tests run, not the whole tree.
+    build_targets=(softwalk_sim_tests softwalk_alloc_tests softwalk_lcm_tests softwalk_lcm_two_process
+                   softwalk_robot_tests softwalk_robot_trigger_tests softwalk-robot softwalk-sim
+                   softwalk-log-export) ;;
   *) echo "check.sh: --sanitize $sanitize: expected address or thread" >&2; exit 2 ;;
 esac
 # MuJoCo, LCM and the other system libraries are not instrumented; ours all are. -O1 with
@@ -65,6 +69,6 @@ if [[ $unit -eq 1 ]]; then
   done
   exit 0
 fi
-cmake --build "$build_dir"
+cmake --build "$build_dir" ${build_targets[@]+--target "${build_targets[@]}"}
 # Instrumented code runs 2-10 times slower: the timeouts scale with it.
 ctest --test-dir "$build_dir" --output-on-failure -j2 --timeout 1500 "${tests[@]}"

@@ -1,6 +1,7 @@
 // Counts heap allocations made by this process while a CountAllocations scope is alive.
 // alloc_counter.cpp replaces the global operator new/delete (all forms) and interposes
-// malloc/calloc/realloc/aligned allocation, so both C++ and C allocations are seen.
+// malloc/calloc/realloc/aligned allocation, so both C++ and C allocations are seen; in
+// ASan and TSan builds it counts through the sanitizer's allocation hook instead.
 #pragma once
 
 #include <cstddef>

@@ -6,7 +6,8 @@
 // backend, test/lcm/fake_robot_hal.hpp, brought up and active), then a program, one
 // operation per byte: raw bytes to either side, a valid message of that side's type with a
 // few bytes changed or cut (the templates are the last messages each side really sent),
-// read(), write() with any command (NaN included), the bridge's period, a nominal tick.
+// read() (after waitForState(), as the state-triggered runner reads, or alone), write()
+// with any command (NaN included), the bridge's period, a nominal tick.
 // Oracles: every message dispatched on a channel went through exactly one of its receiver's
 // doors (accepted, refused under a reason, or another session's), as LcmMalformed.* checks
 // for random bytes; read() and write() never throw; a state read as valid is finite; the
@@ -187,7 +188,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         rig.lcm.publish(channel, msg.data(), static_cast<unsigned>(msg.size()));
         break;
       }
-      case 2: rig.read(); break;
+      case 2:
+        // The state-triggered runner's path: wait (here without blocking) for the next
+        // accepted state, then read exactly that one.
+        if (op & 0x40) {
+          try {
+            (void)rig.hal->waitForState(0);
+          } catch (...) {
+            oracleFailed(kTarget, "waitForState() threw");
+          }
+        }
+        rig.read();
+        break;
       case 3: {
         const uint8_t mode = in.u8();
         rig.command.mode = static_cast<ServoMode>(mode % 4);

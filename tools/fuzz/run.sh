@@ -12,7 +12,8 @@
 # config/'s scenarios, robots and bus maps (fuzz_config) and URDFs (fuzz_urdf_world).
 # Working corpora: BUILD/fuzz-corpus/<target>/. Crash, leak, OOM and timeout reproducers:
 # BUILD/fuzz-artifacts/<target>/. Every run appends a line to BUILD/fuzz-runs.tsv (date,
-# target, seconds, executions, corpus files, result); `tools/fuzz/run.sh --tally` sums it.
+# target, seconds asked, executions, corpus files, result, CPU seconds used);
+# `tools/fuzz/run.sh --tally [--build DIR]` sums it per target.
 # A finding becomes a fixed bug and its reproducer a file in tools/fuzz/regressions/<target>/,
 # which ctest replays (fuzz.<target>) in every build.
 # Exit: 0 when every target ran clean, 1 when one found something, 2 on usage errors.
@@ -42,9 +43,9 @@ done
 runs="$build/fuzz-runs.tsv"
 if [[ $tally -eq 1 ]]; then
   [[ -f "$runs" ]] || { echo "run.sh: no runs recorded in $runs" >&2; exit 2; }
-  awk -F'\t' 'NR > 1 { s[$2] += $3; e[$2] += $4; c[$2] = $5; if ($6 != "clean") f[$2]++ }
-    END { printf "%-20s %10s %14s %8s %s\n", "target", "seconds", "executions", "corpus", "runs with findings";
-          for (t in s) printf "%-20s %10d %14d %8d %d\n", t, s[t], e[t], c[t], f[t] + 0 }' "$runs" | sort
+  printf "%-20s %10s %12s %14s %8s %s\n" target seconds cpu_seconds executions corpus "runs with findings"
+  awk -F'\t' 'NR > 1 { s[$2] += $3; u[$2] += $7; e[$2] += $4; c[$2] = $5; if ($6 != "clean") f[$2]++ }
+    END { for (t in s) printf "%-20s %10d %12d %14d %8d %d\n", t, s[t], u[t], e[t], c[t], f[t] + 0 }' "$runs" | sort
   exit 0
 fi
 [[ ${#targets[@]} -gt 0 ]] || { echo "run.sh: name the targets or --all" >&2; usage >&2; exit 2; }
@@ -105,8 +106,14 @@ max_len() {
 }
 # Per-input time limit [s]: a URDF world compiles a whole MuJoCo model.
 time_limit() { case "$1" in fuzz_urdf_world) echo 30 ;; *) echo 10 ;; esac; }
+# libFuzzer re-runs an input under LeakSanitizer whenever it ends with more allocations
+# than frees. Each LCM instance leaves GLib's caches a little larger (reachable, never a
+# leak: thousands of such checks found none), which made every input pay a full heap scan
+# (14 times slower). Leaks are still checked at exit, and on every input by the replay
+# under ASan (fuzz.fuzz_lcm_hal in tools/check.sh --sanitize address).
+leak_flag() { case "$1" in fuzz_lcm_hal) echo -detect_leaks=0 ;; *) echo -detect_leaks=1 ;; esac; }
 
-[[ -f "$runs" ]] || printf 'date\ttarget\tseconds\texecutions\tcorpus\tresult\n' > "$runs"
+[[ -f "$runs" ]] || printf 'date\ttarget\tseconds\texecutions\tcorpus\tresult\tcpu_seconds\n' > "$runs"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0
@@ -125,19 +132,20 @@ for t in "${targets[@]}"; do
   set +e
   # Single allocations above 256 MB count as findings: no input may make us allocate what a
   # length field claims.
-  "$bin/$t" -max_total_time="$seconds" -max_len="$(max_len "$t")" -timeout="$(time_limit "$t")" \
-    -rss_limit_mb=2048 -malloc_limit_mb=256 -print_final_stats=1 \
+  /usr/bin/time -f '%U %S' -o "$out.cpu" "$bin/$t" -max_total_time="$seconds" -max_len="$(max_len "$t")" -timeout="$(time_limit "$t")" \
+    -rss_limit_mb=2048 -malloc_limit_mb=256 -print_final_stats=1 "$(leak_flag "$t")" \
     -artifact_prefix="$artifacts/" "${dirs[@]}" > "$out" 2>&1
   rc=$?
   set -e
   execs=$(awk '/stat::number_of_executed_units/ { print $2 }' "$out" | tail -1)
   files=$(find "$corpus" -type f | wc -l)
+  cpu=$(awk 'END { printf "%d", $1 + $2 }' "$out.cpu" 2>/dev/null || echo 0)
   result=clean
   if [[ $rc -ne 0 ]]; then
     result="finding(rc=$rc)"; status=1
     grep -E "^==[0-9]+==ERROR|SUMMARY|oracle failed|Test unit written" "$out" | head -5 >&2 || true
   fi
-  printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%FT%TZ)" "$t" "$seconds" "${execs:-0}" "$files" "$result" >> "$runs"
+  printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%FT%TZ)" "$t" "$seconds" "${execs:-0}" "$files" "$result" "${cpu:-0}" >> "$runs"
   echo "run.sh: $t: ${execs:-0} executions, $files corpus files, $result (log: $out)"
 done
 exit $status
