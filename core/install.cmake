@@ -40,6 +40,15 @@ foreach(t ${softwalk_core_export_targets} ${softwalk_sim_export_targets})
     list(REMOVE_ITEM iface_libs "$<LINK_ONLY:softwalk_warnings>" softwalk_warnings)
     set_property(TARGET ${t} PROPERTY INTERFACE_LINK_LIBRARIES "${iface_libs}")
   endif()
+  # Libraries of a sanitizer build call the sanitizer's runtime and share inline code (Eigen's
+  # allocator) with their users: a consumer must be built and linked with the same
+  # sanitizers (only the installed package needs this; in the tree add_*_options do it).
+  if(SOFTWALK_SANITIZE)
+    set_property(TARGET ${t} APPEND PROPERTY INTERFACE_COMPILE_OPTIONS
+      $<INSTALL_INTERFACE:-fsanitize=${SOFTWALK_SANITIZE}>)
+    set_property(TARGET ${t} APPEND PROPERTY INTERFACE_LINK_OPTIONS
+      $<INSTALL_INTERFACE:-fsanitize=${SOFTWALK_SANITIZE}>)
+  endif()
 endforeach()
 
 # The renderer and emulator headers live flat in sim/ and are included by bare name.

@@ -14,7 +14,13 @@ channel = b"SOFTWALK_METADATA"
 blob = marker + struct.pack(">qqii", 0, 0, len(channel), 0x7FFFFFF0) + channel + b"\0" * 8
 open(sys.argv[1], "wb").write(blob)
 PY
-out=$( (ulimit -v 400000; "$export_tool" "$tmp/lie.lcmlog" --csv "$tmp/csv") 2>&1); rc=$?
+# A 400 MB address-space limit makes the 2 GiB allocation fail. Under AddressSanitizer, which
+# reserves terabytes of shadow memory at start-up, its own allocation limit does the same.
+if ldd "$export_tool" 2>/dev/null | grep -q libasan; then
+  out=$(ASAN_OPTIONS="${ASAN_OPTIONS:-}:max_allocation_size_mb=400" "$export_tool" "$tmp/lie.lcmlog" --csv "$tmp/csv" 2>&1); rc=$?
+else
+  out=$( (ulimit -v 400000; "$export_tool" "$tmp/lie.lcmlog" --csv "$tmp/csv") 2>&1); rc=$?
+fi
 [[ $rc -eq 2 ]] || { echo "FAIL: exit $rc (expected 2): $out"; exit 1; }
 grep -qE "claims|truncated|corrupt|no complete LCM event" <<<"$out" || { echo "FAIL: message: $out"; exit 1; }
 echo "ok: $out"

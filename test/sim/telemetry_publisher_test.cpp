@@ -133,10 +133,12 @@ struct Received {
   std::vector<uint8_t> data;
 };
 
-/// Collects every message published on the publisher's (memq) LCM instance.
+/// Collects every message published on the publisher's (memq) LCM instance. Subscribed with
+/// a static function, as everything here subscribes: GCC 12's -fsanitize=vptr breaks LCM's
+/// member-function subscription (its callback receives user data 0x1; docs/reliability.md).
 class Collector {
  public:
-  explicit Collector(lcm::LCM& lcm) : lcm_(lcm) { lcm.subscribe(".*", &Collector::onMessage, this); }
+  explicit Collector(lcm::LCM& lcm) : lcm_(lcm) { lcm.subscribeFunction(".*", &Collector::onMessage, this); }
   /// Dispatches everything the memq queue holds.
   void handleAll() {
     while (lcm_.handleTimeout(0) > 0) {
@@ -152,9 +154,9 @@ class Collector {
   }
 
  private:
-  void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
+  static void onMessage(const lcm::ReceiveBuffer* rbuf, const std::string& channel, Collector* self) {
     const auto* p = static_cast<const uint8_t*>(rbuf->data);
-    messages_.push_back({channel, std::vector<uint8_t>(p, p + rbuf->data_size)});
+    self->messages_.push_back({channel, std::vector<uint8_t>(p, p + rbuf->data_size)});
   }
   lcm::LCM& lcm_;
   std::vector<Received> messages_;

@@ -102,7 +102,8 @@ int runOnce(const sim::SimScenario& scenario, const SimRunOptions& opt, const si
   }
   if (!opt.quiet && !fault) {
     const double dt = scenario.timing.control_period_s;
-    eo.progress = [&](long long done, long long) {
+    // dt by value: this block ends before the episode calls the progress line.
+    eo.progress = [&, dt](long long done, long long) {
       std::fprintf(stderr, "%s: %s  t = %6.2f / %.2f s  state %s\n", opt.program.c_str(), scenario.name.c_str(), done * dt,
                    eo.run_s, softwalk::toString(loop.controller().state()));
     };
