@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 
@@ -290,6 +291,29 @@ TEST_F(ConfigFiles, ControlCharactersQuotedFromTheFileAreEscaped) {
   EXPECT_TRUE(contains(msg, "timing.ki\\x00nd\\x0ax: unknown key")) << msg;
   for (const char c : msg) EXPECT_GE(static_cast<unsigned char>(c), 0x20u) << msg;
   EXPECT_EQ(std::string(ConfigError("a\tb\x7f").what()), "a\\x09b\\x7f");
+}
+
+// Found by fuzz_config: a robot whose sole frame is not in its URDF made the walk's size
+// scaling read the frame at index -1 (out of bounds) instead of refusing the robot.
+TEST_F(ConfigFiles, ASoleFrameMissingFromTheUrdfIsNamed) {
+  std::ifstream in(kRobotYaml);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string robot = text.str();
+  const auto replace = [&robot](const std::string& from, const std::string& to) {
+    const size_t at = robot.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    robot.replace(at, from.size(), to);
+  };
+  replace("urdf: hrp4.urdf", "urdf: " + kConfigDir + "/robots/hrp4/hrp4.urdf");
+  replace("right_sole: r_sole ", "right_sole: r_soleJ");
+  const std::string robot_path = write("robot.yaml", robot);
+  const std::string path = write("walk.yaml", "name: t\nrobot: " + robot_path +
+                                                  "\nduration_s: 1\ntask:\n  kind: walk\nwalk:\n"
+                                                  "  sizes_for_robot: " + kRobotYaml + "\n");
+  const std::string msg = errorOf(path);
+  EXPECT_TRUE(contains(msg, "r_soleJ")) << msg;
+  EXPECT_TRUE(contains(msg, "sole frames are in their URDF")) << msg;
 }
 
 TEST_F(ConfigFiles, WrongTypeIsRejected) {

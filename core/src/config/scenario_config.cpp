@@ -82,10 +82,17 @@ void readAdmittance(config::YamlReader r, SoleAdmittanceConfig& c) {
 double halfSittingComHeight(const RobotDescription& robot, const std::string& what, config::YamlReader& at) {
   try {
     const KinematicModel model = KinematicModel::fromRobot(robot);
+    // The robot loader checks the YAML, not the URDF: a sole frame may be missing from it.
+    const int left_sole = model.frameIndex(robot.sole_frames.left);
+    const int right_sole = model.frameIndex(robot.sole_frames.right);
+    if (left_sole < 0 || right_sole < 0)
+      at.fail("sizes_for_robot", "robots whose sole frames are in their URDF",
+              what + ": frames.left_sole \"" + robot.sole_frames.left + "\", frames.right_sole \"" +
+                  robot.sole_frames.right + "\" (" + robot.urdf_path + ")");
     KinematicData kin(model);
     forwardKinematics(model, kin, Eigen::Isometry3d::Identity(), halfSittingPosture(model, robot));
-    const double left = framePose(kin, model.frameIndex(robot.sole_frames.left)).translation().z();
-    const double right = framePose(kin, model.frameIndex(robot.sole_frames.right)).translation().z();
+    const double left = framePose(kin, left_sole).translation().z();
+    const double right = framePose(kin, right_sole).translation().z();
     const double z = centerOfMass(kin).z() - 0.5 * (left + right);
     if (!(z > 0.0)) at.fail("sizes_for_robot", "robots whose half-sitting COM is above their soles", what + ": " + std::to_string(z) + " m");
     return z;
