@@ -81,7 +81,9 @@ struct Rig {
     LcmHalOptions ho;
     ho.lcm = &lcm;
     ho.session = 0x5e55'1011;
-    ho.handshake_timeout_s = 1.0;
+    // The bridge answers within the hook's call when it answers at all; a deactivate() it
+    // refuses (a fuzzed session) would otherwise spin for the whole default timeout.
+    ho.handshake_timeout_s = 0.02;
     ho.wait_hook = [this] { bridge->service(); };
     hal = std::make_unique<LcmHal>(ho);
     if (hal->init(desc) != HalStatus::Ok) oracleFailed(kTarget, "init", hal->lastError());

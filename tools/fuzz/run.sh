@@ -115,6 +115,8 @@ leak_flag() { case "$1" in fuzz_lcm_hal) echo -detect_leaks=0 ;; *) echo -detect
 
 [[ -f "$runs" ]] || printf 'date\ttarget\tseconds\texecutions\tcorpus\tresult\tcpu_seconds\n' > "$runs"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1"
+# The same leak suppressions as the sanitizer builds, each with its reason (urdfdom's own).
+export LSAN_OPTIONS="suppressions=$repo/tools/sanitizers/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 status=0
 for t in "${targets[@]}"; do
