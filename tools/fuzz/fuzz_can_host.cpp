@@ -403,13 +403,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       case 6: rig.servos.pump(); break;
       case 7: rig.read(); break;
       case 8: {
-        const uint8_t mode = in.u8();
-        rig.command.mode = static_cast<ServoMode>(mode % 4);
-        for (int j = 0; j < 3; ++j) {
-          rig.command.position[j] = fuzzValue(in);
-          rig.command.velocity_ff[j] = (mode & 4) ? fuzzValue(in) : 0.0;
-          rig.command.torque_ff[j] = (mode & 8) ? fuzzValue(in) : 0.0;
-        }
+        softwalk::fuzz::fuzzCommand(in, rig.command);
         rig.write();
         break;
       }

@@ -31,7 +31,6 @@ namespace {
 
 using namespace softwalk::hal;
 using softwalk::fuzz::Bytes;
-using softwalk::fuzz::fuzzValue;
 using softwalk::fuzz::oracleFailed;
 constexpr const char* kTarget = "fuzz_lcm_hal";
 
@@ -203,13 +202,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         rig.read();
         break;
       case 3: {
-        const uint8_t mode = in.u8();
-        rig.command.mode = static_cast<ServoMode>(mode % 4);
-        for (int j = 0; j < 4; ++j) {
-          rig.command.position[j] = fuzzValue(in);
-          rig.command.velocity_ff[j] = (mode & 4) ? fuzzValue(in) : 0.0;
-          rig.command.torque_ff[j] = (mode & 8) ? fuzzValue(in) : 0.0;
-        }
+        softwalk::fuzz::fuzzCommand(in, rig.command);
         rig.write();
         break;
       }

@@ -72,6 +72,20 @@ inline double fuzzValue(Bytes& in) {
   }
 }
 
+/// A joint command from the input: any servo mode, positions (and, as the mode byte's bits
+/// 2 and 3 say, velocity and torque feed-forward) from fuzzValue(). Command is the HAL's
+/// JointCommand, sized.
+template <class Command>
+void fuzzCommand(Bytes& in, Command& command) {
+  const uint8_t mode = in.u8();
+  command.mode = static_cast<decltype(command.mode)>(mode % 4);
+  for (int j = 0; j < static_cast<int>(command.position.size()); ++j) {
+    command.position[j] = fuzzValue(in);
+    command.velocity_ff[j] = (mode & 4) ? fuzzValue(in) : 0.0;
+    command.torque_ff[j] = (mode & 8) ? fuzzValue(in) : 0.0;
+  }
+}
+
 /// /tmp/softwalk_fuzz_<tag>_<pid>, created on first use, removed at exit.
 inline const std::filesystem::path& scratchDir(const char* tag) {
   static const std::filesystem::path dir = [tag] {
